@@ -1,0 +1,2 @@
+std_msgs/Header header
+grasp_control_msgs/Contact[] contacts

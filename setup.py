@@ -1,0 +1,36 @@
+"""ament_python package grasp_control (and its sibling Python package sim_bridge).
+
+The console scripts below are installed into lib/grasp_control/, which is exactly what
+`ros2 run grasp_control <exe>` executes on a full ROS 2 Jazzy install.
+"""
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = "grasp_control"
+
+# (executable, module:function). Keep README's table of executables in step with this list.
+EXECUTABLES = [
+    ("hand_demo", "grasp_control.cli.hand_demo:main"),
+]
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(include=["grasp_control", "grasp_control.*", "sim_bridge", "sim_bridge.*"]),
+    package_data={"sim_bridge": ["models/*.xml"]},
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
+        ("share/" + PACKAGE, ["package.xml"]),
+        ("share/" + PACKAGE + "/params", glob("params/*.yaml")),
+        ("share/" + PACKAGE + "/models", glob("sim_bridge/models/*.xml")),
+        ("share/" + PACKAGE + "/launch", glob("launch/*.py")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=False,
+    maintainer="grasp_control maintainers",
+    maintainer_email="maintainers@grasp-control.dev",
+    description="Hierarchical control of constrained robots (Murray 1990) on ROS 2",
+    license="Apache-2.0",
+    entry_points={"console_scripts": [f"{exe} = {target}" for exe, target in EXECUTABLES]},
+)
