@@ -28,6 +28,13 @@ SETTINGS = settings(max_examples=40, deadline=None,
 seeds = st.integers(0, 2**32 - 1)
 
 
+def convention_ok(row):
+    """Documented sign rule: the largest-magnitude entry is positive; among entries tied within
+    1e-9 relative, the lowest index decides."""
+    a = np.abs(row)
+    return row[np.flatnonzero(a >= a.max() * (1 - 1e-9))[0]] > 0
+
+
 # ----------------------------------------------------------------------------- test fixtures
 def add_finger(model, base_x, l1, l2, m1, m2, name):
     """A planar 2-link finger (revolute z joints) with base at (base_x, 0) and a tip frame."""
@@ -324,7 +331,7 @@ def test_internal_force_basis_orthonormal_and_sign_convention(seed, p, k):
     assert np.allclose(G @ H.T, 0, atol=1e-12 * np.abs(G).max())
     assert np.allclose(H @ H.T, np.eye(k), atol=1e-12)
     for row in H:                                   # documented default convention
-        assert row[np.argmax(np.abs(row))] > 0
+        assert convention_ok(row)
     # aligned with a reference: the closest basis of N(G) to a perturbed copy of H
     Q = sla.expm(0.1 * (lambda A: A - A.T)(rng.normal(size=(k, k))))  # small rotation
     ref = Q @ H
