@@ -246,8 +246,10 @@ def test_contact_forces_balance_gravity_when_held():
 @given(fx=st.floats(-1, 1), fy=st.floats(-1, 1), tz=st.floats(-2e-3, 2e-3),
        n=st.integers(1, 150))
 def test_object_wrench_impulse_changes_momentum(fx, fy, tz, n):
-    """Impulse = change of momentum on the free box (fingers away): m dv = (F + m g) t."""
+    """Impulse = change of momentum on the free box: m dv = F t_F + m g t (contacts disabled,
+    the unactuated fingers swing under gravity and could otherwise hit the falling box)."""
     p = Plant(HAND)
+    p.model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
     mbox, _, _ = box_params(p.model)
     Izz = p.model.body_inertia[_id(p.model, mujoco.mjtObj.mjOBJ_BODY, "box")][2]
     p.apply_object_wrench([fx, fy], tz, duration=n * p.dt)
