@@ -13,11 +13,10 @@ rigidly attached to the frame) in world axes — the finger velocity used in eq.
 """
 from __future__ import annotations
 
+import math
 import os
 import numpy as np
 import pinocchio as pin
-
-from .kinematics import contact_jacobian
 
 __all__ = ["OpenChain"]
 
@@ -68,7 +67,7 @@ class OpenChain:
         x = np.asarray(x, dtype=float)
         if x.shape != (n,):
             raise ValueError(f"OpenChain.{fn}: {name} must have shape ({n},), got {x.shape}")
-        if not np.all(np.isfinite(x)):
+        if not math.isfinite(x.sum()):  # NaN/Inf propagate through the sum
             raise ValueError(f"OpenChain.{fn}: {name} contains NaN or Inf")
         return x
 
@@ -91,8 +90,10 @@ class OpenChain:
 
         ``pin.crba`` (includes ``model.armature`` on the diagonal), symmetrised."""
         q = self._q(q, "M")
-        M = pin.crba(self.model, self.data, q)
-        return 0.5 * (M + M.T)
+        M = np.array(pin.crba(self.model, self.data, q))
+        M += M.T
+        M *= 0.5
+        return M
 
     def C(self, q, v) -> np.ndarray:
         """Coriolis/centrifugal matrix C(θ, θ̇) of eq. 3.2 (``pin.computeCoriolisMatrix``);
@@ -138,9 +139,9 @@ class OpenChain:
         fid = self._frame_id(frame, "OpenChain.jacobian")
         p = self._point(point, "jacobian")
         J = np.array(pin.computeFrameJacobian(self.model, self.data, q, fid, _LWA))
-        if p is None:
-            return J
-        return contact_jacobian(J, p - self.data.oMf[fid].translation)
+        if p is not None:  # [[I, −S(r)], [0, I]] J, r = p − o (inputs already validated)
+            J[:3] -= pin.skew(p - self.data.oMf[fid].translation) @ J[3:]
+        return J
 
     def jacobian_dot(self, q, v, frame: str | None = None, point=None) -> np.ndarray:
         """J̇(q, v) = d/dt J(q(t)) along q̇ = v for the same frame/point as :meth:`jacobian`
@@ -155,12 +156,11 @@ class OpenChain:
             return dJ
         # J_p = T(r) J with T(r) = [[I, −S(r)], [0, I]], r = p − o, ṙ = ω × r:
         # J̇_p = T(r) J̇ + [[0, −S(ṙ)], [0, 0]] J
-        J = np.array(pin.getFrameJacobian(self.model, self.data, fid, _LWA))
+        Jw = np.asarray(pin.getFrameJacobian(self.model, self.data, fid, _LWA))[3:]
         r = p - self.data.oMf[fid].translation
-        rdot = np.cross(J[3:] @ v, r)
-        out = contact_jacobian(dJ, r)
-        out[:3] += np.cross(J[3:], rdot, axis=0)
-        return out
+        rdot = pin.skew(Jw @ v) @ r
+        dJ[:3] -= pin.skew(r) @ dJ[3:] + pin.skew(rdot) @ Jw
+        return dJ
 
     # ------------------------------------------------------------------ MJCF
     @classmethod
