@@ -201,7 +201,7 @@ def choose_internal_force(G, cones, F_e, H=None, margin: float = 0.0, f_max=None
     if objective == "normal":
         for _, an, _, _, _ in rows:
             q += an
-    P = 2.0 * np.eye(k) if objective == "internal_norm" else np.zeros((k, k))
+    P = 2.0 * np.eye(k) if objective == "internal_norm" else np.zeros((k, k))  # diagonal
 
     if k == 0:
         x = np.zeros(0)
@@ -255,6 +255,16 @@ def _zero_csc(k: int) -> sp.csc_matrix:
     return Z
 
 
+def _diag_csc(d: np.ndarray) -> sp.csc_matrix:
+    k = d.shape[0]
+    D = _CSC_TEMPLATES.get(("diag", k))
+    if D is None:
+        D = sp.csc_matrix((np.ones(k), np.arange(k), np.arange(k + 1)), shape=(k, k))
+        _CSC_TEMPLATES[("diag", k)] = D
+    D.data[:] = d
+    return D
+
+
 def _solve_clarabel(rows, P, q, k, margin, fmax):
     """Clarabel: min ½xᵀPx + qᵀx s.t. A x + s = b, s ∈ cones."""
     A_blocks, b_blocks, cone_list = [], [], []
@@ -285,7 +295,7 @@ def _solve_clarabel(rows, P, q, k, margin, fmax):
     b = np.concatenate(b_parts)
     settings = _clarabel.DefaultSettings()
     settings.verbose = False
-    solver = _clarabel.DefaultSolver(sp.csc_matrix(np.triu(P)) if P.any() else _zero_csc(k),
+    solver = _clarabel.DefaultSolver(_diag_csc(np.diag(P)) if P.any() else _zero_csc(k),
                                      q, A, b, cones, settings)
     sol = solver.solve()
     ok = sol.status in (_clarabel.SolverStatus.Solved, _clarabel.SolverStatus.AlmostSolved)
