@@ -71,8 +71,8 @@ def _vecn(a, n: int, what: str, fn: str) -> np.ndarray:
     return a
 
 
-def _lu_square(J: np.ndarray, fn: str, what: str = "J"):
-    """LU factors of a square, well-conditioned J; SingularityError otherwise."""
+def _check_invertible(J: np.ndarray, fn: str, what: str = "J") -> None:
+    """J square and well-conditioned (cond ≤ COND_MAX); SingularityError otherwise."""
     if J.shape[0] != J.shape[1]:
         raise DimensionError(f"{fn}: {what} must be square (the thesis assumes {what} "
                              f"invertible; use the extended Jacobian for redundant robots), "
@@ -80,7 +80,6 @@ def _lu_square(J: np.ndarray, fn: str, what: str = "J"):
     c = np.linalg.cond(J) if J.size else 1.0
     if not np.isfinite(c) or c > COND_MAX:
         raise SingularityError(f"{fn}: {what} is singular (cond {c:.3g} > {COND_MAX:.0e})")
-    return sla.lu_factor(J, check_finite=False)
 
 
 def _full_row_rank(G: np.ndarray, fn: str, what: str = "G") -> None:
@@ -113,8 +112,9 @@ def constrained_dynamics(M_o, C_o, N_o, M_f, C_f, N_f, J, G, Jdot, Gdot) -> Cons
     be ``None`` (a nil payload, §4.2: zero). J̇ = dJ/dt and Ġ = dG/dt are the time derivatives
     along the current motion (q, q̇).
 
-    𝒜 = J⁻¹Gᵀ and 𝒜̇ = −J⁻¹J̇J⁻¹Gᵀ + J⁻¹Ġᵀ are computed with one LU factorisation of J (no
-    explicit inverse). Raises SingularityError "J is singular (cond …)" when cond(J) > COND_MAX,
+    𝒜 = J⁻¹Gᵀ and 𝒜̇ = −J⁻¹J̇J⁻¹Gᵀ + J⁻¹Ġᵀ are computed with one LAPACK solve of J against
+    [Gᵀ, Ġᵀ, J̇] (no explicit inverse; numpy's solve: scipy 1.17's lu_solve/solve have a
+    per-call overhead of tens of µs to ms). Raises SingularityError "J is singular (cond …)" when cond(J) > COND_MAX,
     DimensionError on mismatched shapes, ValueError on NaN/Inf.
 
     >>> import numpy as np
@@ -140,9 +140,10 @@ def constrained_dynamics(M_o, C_o, N_o, M_f, C_f, N_f, J, G, Jdot, Gdot) -> Cons
     C_o = np.zeros((p, p)) if C_o is None else _mat(C_o, "C_o", fn, (p, p))
     N_o = np.zeros(p) if N_o is None else _vecn(N_o, p, "N_o", fn)
 
-    lu = _lu_square(J, fn)
-    A = sla.lu_solve(lu, G.T, check_finite=False)                       # J⁻¹Gᵀ   (4.3)
-    Adot = sla.lu_solve(lu, Gdot.T - Jdot @ A, check_finite=False)      # d/dt(J⁻¹Gᵀ)
+    _check_invertible(J, fn)
+    X = np.linalg.solve(J, np.hstack([G.T, Gdot.T, Jdot]))
+    A = X[:, :p]                                                         # J⁻¹Gᵀ   (4.3)
+    Adot = X[:, p:2 * p] - X[:, 2 * p:] @ A                              # d/dt(J⁻¹Gᵀ)
     M = M_o + A.T @ M_f @ A                                              # (4.4)
     M = 0.5 * (M + M.T)
     C = C_o + A.T @ C_f @ A + A.T @ M_f @ Adot                           # (4.5)
@@ -179,8 +180,8 @@ def object_force(G, J, tau) -> np.ndarray:
     J = _mat(J, "J", fn)
     G = _mat(G, "G", fn, (None, J.shape[0]))
     tau = _vecn(tau, J.shape[1], "tau", fn)
-    lu = _lu_square(J, fn)
-    return G @ sla.lu_solve(lu, tau, trans=1, check_finite=False)
+    _check_invertible(J, fn)
+    return G @ np.linalg.solve(J.T, tau)
 
 
 # ----------------------------------------------------------------------------- internal forces
@@ -301,7 +302,8 @@ def split_forces(J, G, tau, H) -> tuple[np.ndarray, np.ndarray]:
     tau = _vecn(tau, J.shape[1], "tau", fn)
     _full_row_rank(G, fn)
     H = _check_H(H, G, fn)
-    f = sla.lu_solve(_lu_square(J, fn), tau, trans=1, check_finite=False)  # J⁻ᵀ τ
+    _check_invertible(J, fn)
+    f = np.linalg.solve(J.T, tau)                                        # J⁻ᵀ τ
     return G @ f, H @ f
 
 

@@ -91,7 +91,7 @@ def extended_jacobian_inverse(J, K, atol: float = 1e-9) -> np.ndarray:
     if not np.isfinite(c) or c > COND_MAX:
         raise SingularityError(f"{fn}: J̄ = [J; K] is singular (cond {c:.3g}); "
                                f"K does not complete J here")
-    return sla.solve(Jbar, np.eye(Jbar.shape[0]))
+    return np.linalg.solve(Jbar, np.eye(Jbar.shape[0]))
 
 
 def _dK(K_fun: Callable, theta: np.ndarray, eps: float, fn: str) -> np.ndarray:
