@@ -11,7 +11,7 @@ PACKAGE = "grasp_control"
 
 # (executable, module:function). Keep README's table of executables in step with this list.
 EXECUTABLES = [
-    ("hand_demo", "grasp_control.cli.hand_demo:main"),
+    ("desired_trajectory", "grasp_control.nodes.desired_trajectory:main"),
 ]
 
 setup(

@@ -1,0 +1,299 @@
+"""What every grasp_control node shares: declared, validated parameters; ``--help``; a clean
+exit on Ctrl-C; and /diagnostics (periodicity, execution time, rejected inputs).
+
+Nodes are thin adapters: the math lives in the pure library. A node is written as a
+:class:`GraspNode` subclass with a ``PARAMS`` list of :class:`Param` and started by
+:func:`run_node`, which is what the console script calls.
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time
+import traceback
+from dataclasses import dataclass
+from typing import Any, Callable, Sequence
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
+
+from grasp_control.timing import LoopStats
+
+# diagnostic levels as ints (DiagnosticStatus.OK etc. are bytes in rclpy)
+OK, WARN, ERROR, STALE = 0, 1, 2, 3
+
+__all__ = ["OK", "WARN", "ERROR", "STALE", "Param", "ConfigError", "GraspNode", "run_node", "usage_text", "BEST_EFFORT_1",
+           "RELIABLE_10"]
+
+# QoS used on the control edges: the latest value is all that matters (like /clock).
+BEST_EFFORT_1 = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
+                           history=HistoryPolicy.KEEP_LAST)
+RELIABLE_10 = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                         history=HistoryPolicy.KEEP_LAST)
+
+_PTYPES = {
+    bool: ParameterType.PARAMETER_BOOL,
+    int: ParameterType.PARAMETER_INTEGER,
+    float: ParameterType.PARAMETER_DOUBLE,
+    str: ParameterType.PARAMETER_STRING,
+    "float[]": ParameterType.PARAMETER_DOUBLE_ARRAY,
+    "str[]": ParameterType.PARAMETER_STRING_ARRAY,
+    "int[]": ParameterType.PARAMETER_INTEGER_ARRAY,
+}
+_REQUIRED = object()
+
+
+class ConfigError(ValueError):
+    """An invalid or missing parameter; the message names it."""
+
+
+@dataclass(frozen=True)
+class Param:
+    """A declared parameter: name, type (bool, int, float, str, 'float[]', 'str[]', 'int[]'),
+    default (``Param.REQUIRED`` for none), description, and an optional inclusive range
+    (for numbers and for every element of a number array), choices, or array length."""
+    name: str
+    type: Any
+    default: Any
+    description: str
+    range: tuple[float, float] | None = None
+    choices: tuple[str, ...] | None = None
+    length: int | None = None
+
+    REQUIRED = _REQUIRED
+
+    @property
+    def required(self) -> bool:
+        return self.default is _REQUIRED
+
+    def descriptor(self) -> ParameterDescriptor:
+        d = ParameterDescriptor(name=self.name, type=_PTYPES[self.type], description=self.description)
+        extra = []
+        if self.range is not None:
+            lo, hi = self.range
+            if self.type in (int, "int[]") and float(lo).is_integer() and float(hi).is_integer() \
+                    and abs(lo) < 2**62 and abs(hi) < 2**62:
+                d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=0)]
+            elif self.type in (float, "float[]") and math.isfinite(lo) and math.isfinite(hi):
+                d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
+            extra.append(f"range [{lo}, {hi}]")
+        if self.choices:
+            extra.append("one of " + ", ".join(self.choices))
+        if self.length is not None:
+            extra.append(f"length {self.length}")
+        d.additional_constraints = "; ".join(extra)
+        return d
+
+    def validate(self, value: Any) -> Any:
+        """Return the value converted to the declared type, or raise ConfigError naming it."""
+        n = self.name
+        if self.type is float:
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ConfigError(f"parameter '{n}' must be a number, got {value!r}")
+            value = float(value)
+            vals = [value]
+        elif self.type is int:
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ConfigError(f"parameter '{n}' must be an integer, got {value!r}")
+            vals = [value]
+        elif self.type is bool:
+            if not isinstance(value, bool):
+                raise ConfigError(f"parameter '{n}' must be true or false, got {value!r}")
+            vals = []
+        elif self.type is str:
+            if not isinstance(value, str):
+                raise ConfigError(f"parameter '{n}' must be a string, got {value!r}")
+            vals = []
+        else:  # arrays
+            if not isinstance(value, (list, tuple)):
+                raise ConfigError(f"parameter '{n}' must be a list, got {value!r}")
+            if self.type == "float[]":
+                if any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in value):
+                    raise ConfigError(f"parameter '{n}' must be a list of numbers, got {value!r}")
+                value = [float(v) for v in value]
+                vals = value
+            elif self.type == "int[]":
+                if any(isinstance(v, bool) or not isinstance(v, int) for v in value):
+                    raise ConfigError(f"parameter '{n}' must be a list of integers, got {value!r}")
+                vals = list(value)
+            else:
+                if any(not isinstance(v, str) for v in value):
+                    raise ConfigError(f"parameter '{n}' must be a list of strings, got {value!r}")
+                value = list(value)
+                vals = []
+            if self.length is not None and len(value) != self.length:
+                raise ConfigError(f"parameter '{n}' must have length {self.length}, got {len(value)}")
+        for v in vals:
+            if not math.isfinite(v):
+                raise ConfigError(f"parameter '{n}' must be finite, got {v!r}")
+            if self.range is not None and not (self.range[0] <= v <= self.range[1]):
+                raise ConfigError(f"parameter '{n}' = {v!r} is outside its range "
+                                  f"[{self.range[0]}, {self.range[1]}]: {self.description}")
+        if self.choices is not None and value not in self.choices:
+            raise ConfigError(f"parameter '{n}' = {value!r} is not one of {list(self.choices)}")
+        return value
+
+
+def usage_text(prog: str, summary: str, params: Sequence[Param]) -> str:
+    lines = [f"usage: {prog} [--help] [--ros-args [--params-file FILE] [-p NAME:=VALUE] [-r FROM:=TO] ...]",
+             "", summary, "", "parameters (set in a params file under the node name, or with -p):"]
+    for p in params:
+        t = p.type if isinstance(p.type, str) else p.type.__name__
+        dflt = "REQUIRED" if p.required else repr(p.default)
+        c = p.descriptor().additional_constraints
+        lines.append(f"  {p.name} ({t}, default {dflt}{'; ' + c if c else ''})")
+        lines.append(f"      {p.description}")
+    lines.append("  use_sim_time (bool, default False)\n      follow /clock (sim time from sim_bridge)")
+    return "\n".join(lines)
+
+
+class GraspNode(Node):
+    """Base node: declares and validates ``PARAMS``, reports unknown parameters, and publishes
+    /diagnostics once per ``diagnostics_period`` (wall time) with loop statistics."""
+
+    PARAMS: Sequence[Param] = ()
+    SUMMARY: str = ""
+
+    def __init__(self, node_name: str, **kwargs):
+        super().__init__(node_name, **kwargs)
+        self.p: dict[str, Any] = {}
+        self._unknown: list[str] = []
+        for spec in list(self.PARAMS) + [Param("diagnostics_period", float, 1.0,
+                                               "period of /diagnostics reports (s, wall clock)",
+                                               range=(0.05, 60.0))]:
+            if spec.required:
+                self.declare_parameter(spec.name, descriptor=_dynamic(spec.descriptor()))
+                value = self.get_parameter(spec.name).value
+                if value is None:
+                    raise ConfigError(f"parameter '{spec.name}' is required but not set: {spec.description}")
+            else:
+                try:
+                    self.declare_parameter(spec.name, spec.default, descriptor=_dynamic(spec.descriptor()))
+                except Exception as exc:  # rclpy rejects a wrongly typed override
+                    raise ConfigError(f"parameter '{spec.name}': {exc}") from None
+                value = self.get_parameter(spec.name).value
+            self.p[spec.name] = spec.validate(value)
+        declared = {s.name for s in self.PARAMS} | {"diagnostics_period", "use_sim_time"}
+        overrides = getattr(self, "_parameter_overrides", {}) or {}
+        self._unknown = sorted(k for k in overrides if k not in declared and not k.startswith("qos_overrides"))
+        for k in self._unknown:
+            self.get_logger().warning(f"unknown parameter '{k}' ignored (not declared by {node_name})")
+        self.loops: dict[str, LoopStats] = {}
+        self.rejected: dict[str, int] = {}
+        self.last_reject_reason: dict[str, str] = {}
+        self._status_level = OK
+        self._status_msg = "ok"
+        self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self._diag_timer = self.create_timer(self.p["diagnostics_period"], self._publish_diagnostics,
+                                             clock=rclpy.clock.Clock())  # wall clock: also when sim is paused
+
+    # ----------------------------------------------------------------- diagnostics
+    def loop(self, name: str, period: float) -> LoopStats:
+        self.loops[name] = LoopStats(period)
+        return self.loops[name]
+
+    def reject(self, topic: str, reason: str) -> None:
+        """Count a rejected input message (NaN, wrong length, unknown names ...) and log it
+        (throttled); it shows on /diagnostics as WARN."""
+        self.rejected[topic] = self.rejected.get(topic, 0) + 1
+        self.last_reject_reason[topic] = reason
+        self.get_logger().warning(f"rejected message on {topic}: {reason}", throttle_duration_sec=1.0)
+
+    def set_status(self, level: int, message: str) -> None:
+        self._status_level, self._status_msg = level, message
+
+    def extra_diagnostics(self) -> list[tuple[str, str]]:
+        return []
+
+    def _publish_diagnostics(self) -> None:
+        level, message = self._status_level, self._status_msg
+        values = []
+        for name, st in self.loops.items():
+            for k, v in st.summary().items():
+                values.append(KeyValue(key=f"{name}.{k}", value=f"{v:.6g}"))
+            if st.missed and level < WARN:
+                level, message = WARN, f"{name}: {st.missed} missed deadlines"
+            st.reset_window()
+        for topic, n in self.rejected.items():
+            values.append(KeyValue(key=f"rejected[{topic}]", value=str(n)))
+            values.append(KeyValue(key=f"last_reject_reason[{topic}]", value=self.last_reject_reason[topic]))
+        if self.rejected and level < WARN:
+            level, message = WARN, "rejected malformed input: " + ", ".join(
+                f"{t} ({n})" for t, n in self.rejected.items())
+        if self._unknown:
+            values.append(KeyValue(key="unknown_parameters", value=",".join(self._unknown)))
+        for k, v in self.extra_diagnostics():
+            values.append(KeyValue(key=k, value=v))
+        st = DiagnosticStatus(level=bytes([level]),
+                              name=self.get_fully_qualified_name(), message=message,
+                              hardware_id="grasp_control", values=values)
+        arr = DiagnosticArray()
+        arr.header.stamp = self.get_clock().now().to_msg()
+        arr.status = [st]
+        self._diag_pub.publish(arr)
+
+
+def _dynamic(d: ParameterDescriptor) -> ParameterDescriptor:
+    # the type is enforced by Param.validate with a message naming the parameter
+    d.dynamic_typing = True
+    return d
+
+
+def run_node(factory: Callable[[], GraspNode], prog: str, summary: str, params: Sequence[Param],
+             argv: Sequence[str] | None = None, executor: str = "single") -> int:
+    """Entry point of a console script: ``--help``, init, spin, clean shutdown.
+
+    Exit codes: 0 on Ctrl-C / SIGTERM / normal end, 2 on a configuration error (the message
+    names the parameter), 1 on an unexpected exception (with traceback)."""
+    argv = list(sys.argv if argv is None else argv)
+    user_args = argv[1:argv.index("--ros-args")] if "--ros-args" in argv else argv[1:]
+    if "-h" in user_args or "--help" in user_args:
+        try:
+            print(usage_text(prog, summary, params))
+            sys.stdout.flush()
+        except BrokenPipeError:  # e.g. `--help | head`
+            pass
+        return 0
+    # rclpy's own handlers (SIGINT and SIGTERM) shut the context down, which wakes the executor
+    rclpy.init(args=argv)
+    node = None
+    code = 0
+    try:
+        node = factory()
+        if executor == "events":
+            from rclpy.experimental import EventsExecutor
+            ex = EventsExecutor()
+        else:
+            ex = rclpy.executors.SingleThreadedExecutor()
+        ex.add_node(node)
+        ex.spin()
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        code = 0
+    except ConfigError as exc:
+        print(f"{prog}: configuration error: {exc}", file=sys.stderr)
+        code = 2
+    except Exception:
+        print(f"{prog}: fatal error:\n{traceback.format_exc()}", file=sys.stderr)
+        code = 1
+    finally:
+        if node is not None:
+            try:
+                node.destroy_node()
+            except Exception:
+                pass
+        if rclpy.ok():
+            rclpy.shutdown()
+    sys.stdout.flush()
+    return code
+
+
+def now_s(node: Node) -> float:
+    """The node's clock (sim time under use_sim_time) in seconds."""
+    return node.get_clock().now().nanoseconds * 1e-9
+
+
+def wall() -> float:
+    return time.perf_counter()

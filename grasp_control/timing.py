@@ -1,0 +1,92 @@
+"""Loop statistics for a periodic task: achieved rate, lateness and execution time.
+
+Pure (no rclpy): nodes feed it timestamps and report it on /diagnostics, as ros2_control's
+controller manager reports ``periodicity`` and ``execution_time``. Benchmarks reuse it.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+
+@dataclass
+class RunningStats:
+    """Mean / max / count of a scalar stream (Welford), O(1) memory."""
+    n: int = 0
+    mean: float = 0.0
+    _m2: float = 0.0
+    max: float = -math.inf
+    min: float = math.inf
+
+    def add(self, x: float) -> None:
+        self.n += 1
+        d = x - self.mean
+        self.mean += d / self.n
+        self._m2 += d * (x - self.mean)
+        self.max = max(self.max, x)
+        self.min = min(self.min, x)
+
+    @property
+    def std(self) -> float:
+        return math.sqrt(self._m2 / (self.n - 1)) if self.n > 1 else 0.0
+
+    def reset(self) -> None:
+        self.__init__()
+
+
+@dataclass
+class LoopStats:
+    """Statistics of a loop with nominal period ``period`` (s).
+
+    ``tick(start, end)`` records one iteration that started at ``start`` and finished at ``end``
+    (seconds, any monotonic clock). Lateness = start − (previous start + period), clipped at 0;
+    a tick later than ``late_factor × period`` counts as a missed deadline.
+    """
+    period: float
+    late_factor: float = 1.5
+    periods: RunningStats = field(default_factory=RunningStats)
+    lateness: RunningStats = field(default_factory=RunningStats)
+    exec_time: RunningStats = field(default_factory=RunningStats)
+    missed: int = 0
+    ticks: int = 0
+    _last_start: float | None = None
+
+    def __post_init__(self):
+        if not (self.period > 0 and math.isfinite(self.period)):
+            raise ValueError(f"LoopStats: period must be a positive finite number, got {self.period}")
+
+    def tick(self, start: float, end: float) -> None:
+        self.ticks += 1
+        if self._last_start is not None:
+            dt = start - self._last_start
+            self.periods.add(dt)
+            self.lateness.add(max(0.0, dt - self.period))
+            if dt > self.late_factor * self.period:
+                self.missed += 1
+        self._last_start = start
+        self.exec_time.add(end - start)
+
+    @property
+    def rate(self) -> float:
+        """Achieved rate (Hz) from the mean period."""
+        return 1.0 / self.periods.mean if self.periods.n and self.periods.mean > 0 else 0.0
+
+    def summary(self) -> dict[str, float]:
+        return {
+            "nominal_rate_hz": 1.0 / self.period,
+            "achieved_rate_hz": self.rate,
+            "ticks": float(self.ticks),
+            "missed_deadlines": float(self.missed),
+            "lateness_mean_ms": 1e3 * self.lateness.mean,
+            "lateness_max_ms": 1e3 * (self.lateness.max if self.lateness.n else 0.0),
+            "exec_time_mean_us": 1e6 * self.exec_time.mean,
+            "exec_time_max_us": 1e6 * (self.exec_time.max if self.exec_time.n else 0.0),
+        }
+
+    def reset_window(self) -> None:
+        """Start a new reporting window (keeps the last start so periods stay continuous)."""
+        last = self._last_start
+        self.periods.reset(); self.lateness.reset(); self.exec_time.reset()
+        self.missed = 0
+        self.ticks = 0
+        self._last_start = last

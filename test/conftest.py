@@ -1,0 +1,49 @@
+"""Shared fixtures. Integration tests use ``observer`` and ``nodes`` (see ros_harness.py)."""
+from __future__ import annotations
+
+import pytest
+
+import ros_harness
+
+
+@pytest.fixture(scope="session")
+def observer():
+    obs = ros_harness.Observer()
+    yield obs
+    obs.close()
+
+
+@pytest.fixture
+def nodes(request, tmp_path):
+    """Start node processes with ``nodes(exe, ...)``; all are stopped at the end of the test,
+    whatever its outcome."""
+    started: list[ros_harness.NodeProcess] = []
+
+    def start(exe, *args, **kw):
+        kw.setdefault("log_dir", tmp_path)
+        p = ros_harness.NodeProcess(exe, *args, **kw)
+        started.append(p)
+        return p
+
+    request.node._grasp_nodes = started
+    yield start
+    for p in started:
+        p.stop()
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    outcome = yield
+    rep = outcome.get_result()
+    if rep.when == "call" and rep.failed:
+        for p in getattr(item, "_grasp_nodes", []):
+            try:
+                err = p.stderr()
+            except Exception as exc:  # pragma: no cover
+                err = f"<could not read stderr: {exc}>"
+            tail = "\n".join(err.splitlines()[-40:])
+            rep.sections.append((f"node {p.name} (pid {p.pid}, rc {p.returncode}) stderr", tail or "<empty>"))
+
+
+def pytest_sessionfinish(session, exitstatus):
+    ros_harness.stop_all()
