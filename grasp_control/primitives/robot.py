@@ -291,13 +291,13 @@ class AttachedRobot(Robot):
         theta = np.concatenate([s.x for s in st])
         x = _finite_vec(h(theta), None, f"ATTACH({name})", "h(theta)")
         p = x.shape[0]
+        if payload is not None and payload.n != p:
+            raise DimensionError(f"ATTACH({name}): payload {payload.name!r} has {payload.n} coordinates, "
+                                 f"h returns {p}")
         if names is None:
             names = payload.names if payload is not None else [f"{name}_{i}" for i in range(p)]
         if len(names) != p:
             raise DimensionError(f"ATTACH({name}): h returns {p} coordinates but {len(names)} names were given")
-        if payload is not None and payload.n != p:
-            raise DimensionError(f"ATTACH({name}): payload {payload.name!r} has {payload.n} coordinates, "
-                                 f"h returns {p}")
         q = Config(theta, x)
         Jm, Gm = self._J(q), self._G(q)
         m = Jm.shape[0]
