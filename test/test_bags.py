@@ -1,0 +1,321 @@
+"""bag_record / bag_play / bag_compare / --repair on real processes, checked with two
+independent readers (rosbags.rosbag2.Reader + typestore, mcap.reader + mcap_ros2 decoder), the
+wheels' own .json type hashes and the publishers' sequence numbers."""
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import os
+import shutil
+import signal
+import struct
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+from rosgraph_msgs.msg import Clock
+from rosbags.rosbag2 import Reader
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+import ros_harness
+from grasp_control.tools import bagfmt
+
+pytestmark = pytest.mark.integration
+TOPIC = "/bagtest/desired"
+SHARE = Path(os.environ.get("AMENT_PREFIX_PATH", "").split(":")[0])
+
+
+def _wait_text(proc, text, timeout=20.0):
+    t_end = time.monotonic() + timeout
+    while time.monotonic() < t_end:
+        if text in proc.stderr() + proc.stdout():
+            return
+        if not proc.alive():
+            raise AssertionError(f"{proc.name} exited rc={proc.returncode}: {proc.stderr()[-2000:]}")
+        time.sleep(0.05)
+    raise AssertionError(f"timed out waiting for {text!r} from {proc.name}: {proc.stderr()[-2000:]}")
+
+
+def _run(*cmd, timeout=60):
+    return subprocess.run([shutil.which(cmd[0]), *cmd[1:]], capture_output=True, text=True, timeout=timeout,
+                          env={**os.environ, **ros_harness.ROS_ENV})
+
+
+def _json_hash(type_name):
+    from ament_index_python.packages import get_package_share_directory
+    pkg, _, t = type_name.split("/")
+    d = json.loads((Path(get_package_share_directory(pkg)) / "msg" / f"{t}.json").read_text())
+    return next(h["hash_string"] for h in d["type_hashes"] if h["type_name"] == type_name)
+
+
+def _mcap_messages(path, topic=None):
+    from mcap.reader import make_reader
+    with open(path, "rb") as f:
+        return [(ch.topic, m.log_time, m.sequence, bytes(m.data))
+                for _, ch, m in make_reader(f).iter_messages(topics=[topic] if topic else None, log_time_order=False)]
+
+
+def _start_traj(tmp, rate=200.0):
+    return ros_harness.NodeProcess("desired_trajectory", params={"initial_position": [0.0, 0.1, 0.0], "rate": rate},
+                                   remap={"desired": TOPIC}, log_dir=tmp)
+
+
+@pytest.fixture(scope="module")
+def bag_a(tmp_path_factory):
+    """desired_trajectory at 200 Hz recorded for ~2 s."""
+    tmp = tmp_path_factory.mktemp("bags")
+    traj = _start_traj(tmp)
+    rec = ros_harness.NodeProcess("bag_record", "-o", str(tmp / "bag_a"), TOPIC, log_dir=tmp)
+    try:
+        _wait_text(rec, f"recording {TOPIC}")
+        time.sleep(2.0)
+        assert rec.stop(10) == 0, rec.stderr()
+    finally:
+        rec.stop()
+        traj.stop()
+    return tmp / "bag_a", rec.stdout_path.read_text()
+
+
+def test_bag_opens_with_two_independent_readers(bag_a):
+    bag, out = bag_a
+    info = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    text = (bag / "metadata.yaml").read_text()
+    assert info["version"] == 9 and info["storage_identifier"] == "mcap" and info["ros_distro"] == "jazzy"
+    assert "compression_format: ''" in text and "compression_mode: ''" in text
+    assert info["relative_file_paths"] == ["bag_a_0.mcap"] and (bag / "bag_a_0.mcap").is_file()
+    (tm,) = info["topics_with_message_count"]
+    md = tm["topic_metadata"]
+    assert md["name"] == TOPIC and md["type"] == "grasp_control_msgs/msg/ExpectedState"
+    assert md["serialization_format"] == "cdr"
+    assert md["type_description_hash"] == _json_hash("grasp_control_msgs/msg/ExpectedState")
+    assert isinstance(md["offered_qos_profiles"], list) and md["offered_qos_profiles"][0]["reliability"] == "reliable"
+    n = tm["message_count"]
+    assert n == info["message_count"] == info["files"][0]["message_count"]
+    assert n >= 250, f"only {n} messages in ~2 s at 200 Hz"
+
+    # reader 1: rosbags, with a typestore extended only from the bag's own schema text
+    store = get_typestore(Stores.ROS2_JAZZY)
+    with Reader(bag) as r:
+        (conn,) = r.connections
+        assert conn.msgcount == n and conn.digest == md["type_description_hash"]
+        assert "grasp_control_msgs/msg/ExpectedState" not in store.fielddefs
+        store.register(get_types_from_msg(conn.msgdef.data, conn.msgtype))
+        vals = [store.deserialize_cdr(raw, conn.msgtype) for _, _, raw in r.messages()]
+        assert r.duration - 1 == info["duration"]["nanoseconds"]
+    assert len(vals) == n
+    assert all(list(v.name) == ["x", "y", "theta"] for v in vals)
+    assert all(list(v.position) == [0.0, 0.1, 0.0] and list(v.velocity) == [0.0] * 3 for v in vals)
+
+    # reader 2: mcap + mcap_ros2 decoder
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    with open(bag / "bag_a_0.mcap", "rb") as f:
+        rd = make_reader(f, decoder_factories=[DecoderFactory()])
+        assert rd.get_header().profile == "ros2"
+        summ = rd.get_summary()
+        assert summ.statistics.message_count == n
+        (sc,) = summ.schemas.values()
+        assert sc.name == "grasp_control_msgs/msg/ExpectedState" and sc.encoding == "ros2msg"
+        assert ("=" * 80 + "\nMSG: std_msgs/Header\n") in sc.data.decode()
+        (ch,) = summ.channels.values()
+        assert ch.message_encoding == "cdr" and ch.metadata["topic_type_hash"] == md["type_description_hash"]
+        assert yaml.safe_load(ch.metadata["offered_qos_profiles"]) == md["offered_qos_profiles"]
+        dec = [(m, d) for _, _, m, d in rd.iter_decoded_messages(log_time_order=False)]
+        meta = {r.name: r.metadata for r in rd.iter_metadata()}
+    assert len(dec) == n
+    assert [list(d.name) for _, d in dec[:3]] == [["x", "y", "theta"]] * 3
+    assert all(abs(d.position[1] - 0.1) == 0 for _, d in dec)
+    lt = [m.log_time for m, _ in dec]
+    assert lt == sorted(lt), "messages not written in log_time order"
+    assert lt[0] == info["starting_time"]["nanoseconds_since_epoch"]
+    inner = yaml.safe_load(meta["rosbag2"]["serialized_metadata"])
+    assert inner["rosbag2_bagfile_information"]["message_count"] == n
+    # nothing lost: the publisher's sequence numbers (stored in Message.sequence) are contiguous
+    seq = [m.sequence for m, _ in dec]
+    assert seq == list(range(seq[0], seq[0] + n)), "gaps in the publisher's sequence numbers"
+    assert f"{n:8d}" in out and " 0\n" in out   # summary line: count ... lost 0
+
+
+def test_message_definitions_and_hashes_match_rosbags_typestore():
+    """Our .msg concatenation parses to exactly the field definitions rosbags ships for Jazzy,
+    and the .json hashes equal rosbags' own RIHS01 computation."""
+    store = get_typestore(Stores.ROS2_JAZZY)
+    for t in ("sensor_msgs/msg/JointState", "geometry_msgs/msg/PoseStamped", "diagnostic_msgs/msg/DiagnosticArray",
+              "rosgraph_msgs/msg/Clock"):
+        types = get_types_from_msg(bagfmt.message_definition(t), t)
+        assert set(types) >= {t, "builtin_interfaces/msg/Time"} - ({"builtin_interfaces/msg/Time"}
+                                                                     if t.startswith("diag") else set())
+        for k, v in types.items():
+            assert store.fielddefs[k] == v, k
+        assert bagfmt.type_hash(t) == store.hash_rihs01(t)
+
+
+def test_writer_splits_orders_and_clamps(tmp_path):
+    w = bagfmt.BagWriter(tmp_path / "split", chunk_size=4096, max_bytes=20_000)
+    w.add_topic(bagfmt.TopicInfo("/s", "std_msgs/msg/String", [bagfmt.qos_dict()]))
+    payload = b"\x00\x01\x00\x00" + (200).to_bytes(4, "little") + b"a" * 199 + b"\x00"
+    for i in range(400):     # pushed out of order inside the reorder window
+        w.push("/s", payload, 1_000_000_000 + (i ^ 1) * 1000)
+    w.drain(None)
+    w.write("/s", payload, 5)   # older than everything written: clamped
+    meta = w.close()["rosbag2_bagfile_information"]
+    files = bagfmt.bag_files(tmp_path / "split")
+    assert len(files) >= 3 and [f.name for f in files] == meta["relative_file_paths"]
+    assert [f.name for f in files][:2] == ["split_0.mcap", "split_1.mcap"]
+    assert w.clamped == 1 and meta["message_count"] == 401
+    with Reader(tmp_path / "split") as r:
+        ts = [t for _, t, _ in r.messages()]
+    assert len(ts) == 401 and ts == sorted(ts)
+    assert sum(f["message_count"] for f in meta["files"]) == 401
+
+
+def test_record_play_record_gives_same_bytes(bag_a, nodes, observer, tmp_path):
+    bag, _ = bag_a
+    from grasp_control_msgs.msg import ExpectedState
+    seen = observer.subscribe(TOPIC, ExpectedState)
+    observer.clear(TOPIC)
+    rec = nodes("bag_record", "-o", str(tmp_path / "bag_b"), TOPIC)
+    play = nodes("bag_play", str(bag), "--start-paused")
+    _wait_text(rec, f"recording {TOPIC}")
+    time.sleep(1.0)                     # paused: nothing may arrive
+    assert observer.messages(TOPIC) == [] and seen == []
+    play.signal(signal.SIGUSR1)         # resume
+    assert play.wait(30) == 0, play.stderr()
+    assert "played" in play.stdout()
+    time.sleep(0.5)
+    assert rec.stop(10) == 0, rec.stderr()
+    a = _mcap_messages(bag / "bag_a_0.mcap")
+    b = _mcap_messages(tmp_path / "bag_b" / "bag_b_0.mcap")
+    assert len(b) == len(a) and [x[3] for x in b] == [x[3] for x in a]
+    gaps_a = [y[1] - x[1] for x, y in zip(a, a[1:])]
+    gaps_b = [y[1] - x[1] for x, y in zip(b, b[1:])]
+    span_a, span_b = sum(gaps_a), sum(gaps_b)
+    assert abs(span_b - span_a) < 0.25 * span_a, (span_a, span_b)   # replayed with the recorded timing
+    r = _run("bag_compare", str(bag), str(tmp_path / "bag_b"))
+    assert r.returncode == 0 and "identical" in r.stdout, r.stdout + r.stderr
+
+    # plant one difference: message 7's position[1] changed, everything else equal
+    store = get_typestore(Stores.ROS2_JAZZY)
+    with Reader(bag) as rd:
+        (conn,) = rd.connections
+        store.register(get_types_from_msg(conn.msgdef.data, conn.msgtype))
+        raws = [(t, bytes(x)) for _, t, x in rd.messages()]
+    w = bagfmt.BagWriter(tmp_path / "bag_c")
+    w.add_topic(bagfmt.TopicInfo(TOPIC, conn.msgtype, [bagfmt.qos_dict()]))
+    for i, (t, raw) in enumerate(raws):
+        if i == 7:
+            m = store.deserialize_cdr(raw, conn.msgtype)
+            pos = m.position.copy()
+            pos[1] = 0.25
+            m = dataclasses.replace(m, position=pos)
+            raw = bytes(store.serialize_cdr(m, conn.msgtype))
+        w.write(TOPIC, raw, t)
+    w.close()
+    r = _run("bag_compare", str(bag), str(tmp_path / "bag_c"))
+    assert r.returncode == 1, r.stdout + r.stderr
+    assert f"{TOPIC}[7].position[1]: A=0.1 B=0.25" in r.stdout, r.stdout
+
+
+def test_sigkill_loses_at_most_a_second_and_repair_restores(nodes, tmp_path):
+    from mcap.reader import NonSeekingReader
+    traj = nodes("desired_trajectory", params={"initial_position": [0.0, 0.1, 0.0], "rate": 200.0},
+                 remap={"desired": TOPIC})
+    rec = nodes("bag_record", "-o", str(tmp_path / "crash"), TOPIC)
+    _wait_text(rec, f"recording {TOPIC}")
+    time.sleep(2.5)
+    t_kill = time.time_ns()
+    rec.signal(signal.SIGKILL)
+    rec.wait(5)
+    traj.stop()
+    f = tmp_path / "crash" / "crash_0.mcap"
+    assert not (tmp_path / "crash" / "metadata.yaml").exists()
+    got = []
+    with open(f, "rb") as fh:
+        with pytest.raises(Exception):   # the file ends in the middle of a record / no footer
+            for _, _, m in NonSeekingReader(fh).iter_messages(log_time_order=False):
+                got.append((m.log_time, m.sequence))
+    assert len(got) >= 200
+    assert (t_kill - got[-1][0]) * 1e-9 <= 1.0, "more than 1 s of data lost"
+    with pytest.raises(FileNotFoundError):
+        Reader(tmp_path / "crash")
+    r = _run("bag_record", "--repair", str(tmp_path / "crash"))
+    assert r.returncode == 0, r.stderr
+    with Reader(tmp_path / "crash") as rd:
+        (conn,) = rd.connections
+        ts = [(t, raw) for _, t, raw in rd.messages()]
+    assert conn.msgcount == len(ts) == len(got) and [t for t, _ in ts] == [t for t, _ in got]
+    seq = [s for _, s in got]
+    assert seq == list(range(seq[0], seq[0] + len(seq)))   # complete up to the cut
+    assert (tmp_path / "crash" / "crash_0.mcap.orig").is_file()
+
+
+def test_bad_input_is_a_clear_error_and_never_overwrites(bag_a, tmp_path):
+    bag, _ = bag_a
+    r = _run("bag_compare", str(tmp_path / "nope"), str(bag))
+    assert r.returncode == 2 and "does not exist" in r.stderr and "nope" in r.stderr
+    # truncated file (summary gone)
+    cut = tmp_path / "cut"
+    shutil.copytree(bag, cut)
+    mc = cut / "bag_a_0.mcap"
+    os.truncate(mc, mc.stat().st_size // 2)
+    r = _run("bag_play", str(cut))
+    assert r.returncode == 2 and "bag_a_0.mcap" in r.stderr and "--repair" in r.stderr, r.stderr
+    # garbled chunk (CRC mismatch) with the summary intact
+    gar = tmp_path / "garbled"
+    shutil.copytree(bag, gar)
+    data = bytearray((gar / "bag_a_0.mcap").read_bytes())
+    for i in range(2000, 2400):
+        data[i] ^= 0x5A
+    (gar / "bag_a_0.mcap").write_bytes(bytes(data))
+    r = _run("bag_compare", str(gar), str(bag))
+    assert r.returncode == 2 and "bag_a_0.mcap" in r.stderr, r.stdout + r.stderr
+    # unknown message type: the bag still describes itself (compare works), play refuses
+    w = bagfmt.BagWriter(tmp_path / "unknown")
+    w.add_topic(bagfmt.TopicInfo("/thing", "no_such_pkg/msg/Thing", [bagfmt.qos_dict()], "RIHS01_" + "0" * 64,
+                                 "int32 a\nfloat64 b\n"))
+    w.write("/thing", b"\x00\x01\x00\x00" + struct.pack("<i4xd", 3, 1.5), 10)
+    w.close()
+    r = _run("bag_compare", str(tmp_path / "unknown"), str(tmp_path / "unknown"))
+    assert r.returncode == 0, r.stdout + r.stderr
+    r = _run("bag_play", str(tmp_path / "unknown"))
+    assert r.returncode == 2 and "no_such_pkg/msg/Thing" in r.stderr and "/thing" in r.stderr, r.stderr
+    # unwritable output directory (its parent is a regular file)
+    (tmp_path / "afile").write_text("x")
+    r = _run("bag_record", "-o", str(tmp_path / "afile" / "bag"), "/x")
+    assert r.returncode == 2 and str(tmp_path / "afile" / "bag") in r.stderr, r.stderr
+    # existing bag without --overwrite: refused, untouched
+    before = {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in bag.iterdir()}
+    r = _run("bag_record", "-o", str(bag), TOPIC)
+    assert r.returncode == 2 and "already exists" in r.stderr and "--overwrite" in r.stderr, r.stderr
+    assert {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in bag.iterdir()} == before
+    # --overwrite never clears a directory that is not a bag
+    (tmp_path / "notabag").mkdir()
+    (tmp_path / "notabag" / "thesis.txt").write_text("keep me")
+    r = _run("bag_record", "-o", str(tmp_path / "notabag"), "--overwrite", TOPIC)
+    assert r.returncode == 2 and "thesis.txt" in r.stderr
+    assert (tmp_path / "notabag" / "thesis.txt").read_text() == "keep me"
+
+
+def test_clock_follows_bag_time_at_rate(bag_a, nodes, observer):
+    bag, _ = bag_a
+    info = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    t0 = info["starting_time"]["nanoseconds_since_epoch"]
+    t1 = t0 + info["duration"]["nanoseconds"]
+    got = []
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    observer.node.create_subscription(Clock, "/clock", lambda m: got.append((time.monotonic_ns(), m.clock.sec * 10**9 + m.clock.nanosec)),
+                                      QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT))
+    play = nodes("bag_play", str(bag), "--clock", "50", "--rate", "2.0", "--delay", "1.0")
+    assert play.wait(30) == 0, play.stderr()
+    mid = [(w, c) for w, c in got if t0 < c < t1]
+    assert len(mid) >= 20, f"{len(got)} /clock messages, {len(mid)} inside the bag's time range"
+    cs = [c for _, c in got]
+    assert cs == sorted(cs) and min(cs) >= t0 and max(cs) <= t1 + 10**9
+    (wa, ca), (wb, cb) = mid[0], mid[-1]
+    slope = (cb - ca) / (wb - wa)
+    assert 1.6 < slope < 2.4, f"bag clock advanced {slope:.2f}x wall time at --rate 2"
+    dt = [b - a for (a, _), (b, _) in zip(mid, mid[1:])]
+    assert 0.01 < sorted(dt)[len(dt) // 2] * 1e-9 < 0.03   # ~50 Hz
