@@ -319,3 +319,70 @@ def test_clock_follows_bag_time_at_rate(bag_a, nodes, observer):
     assert 1.6 < slope < 2.4, f"bag clock advanced {slope:.2f}x wall time at --rate 2"
     dt = [b - a for (a, _), (b, _) in zip(mid, mid[1:])]
     assert 0.01 < sorted(dt)[len(dt) // 2] * 1e-9 < 0.03   # ~50 Hz
+
+
+def _synthetic_hand_bag(path):
+    """A bag with every plotted type, serialised with rosbags (an independent encoder)."""
+    import math as m
+    import numpy as np
+    store = get_typestore(Stores.ROS2_JAZZY)
+    defs = {t: bagfmt.message_definition(t) for t in ("grasp_control_msgs/msg/ExpectedState",
+                                                       "grasp_control_msgs/msg/ContactArray")}
+    for t, d in defs.items():
+        store.register(get_types_from_msg(d, t))
+    T = store.types
+    Time, Header = T["builtin_interfaces/msg/Time"], T["std_msgs/msg/Header"]
+    w = bagfmt.BagWriter(path)
+    for name, typ in (("/hand/desired", "grasp_control_msgs/msg/ExpectedState"),
+                      ("/sim/object_pose", "geometry_msgs/msg/PoseStamped"),
+                      ("/sim/contacts", "grasp_control_msgs/msg/ContactArray"),
+                      ("/joint_states", "sensor_msgs/msg/JointState")):
+        w.add_topic(bagfmt.TopicInfo(name, typ, [bagfmt.qos_dict()]))
+    t0 = 1_700_000_000 * 10**9
+    for k in range(300):
+        t = k * 0.01
+        ns = t0 + k * 10_000_000
+        hdr = Header(stamp=Time(sec=ns // 10**9, nanosec=ns % 10**9), frame_id="world")
+        xd = np.array([0.0, 0.1 + 0.01 * m.sin(2 * m.pi * t), 0.2 * m.sin(m.pi * t)])
+        e = np.zeros(0)
+        des = T["grasp_control_msgs/msg/ExpectedState"](header=hdr, name=["x", "y", "theta"], position=xd,
+                                                        velocity=e, acceleration=e, force=e, internal_force_name=[],
+                                                        internal_force=e, internal_velocity_name=[], internal_velocity=e)
+        th = xd[2] * 0.95
+        pose = T["geometry_msgs/msg/PoseStamped"](header=hdr, pose=T["geometry_msgs/msg/Pose"](
+            position=T["geometry_msgs/msg/Point"](x=0.0, y=xd[1] - 0.001, z=0.0),
+            orientation=T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=m.sin(th / 2), w=m.cos(th / 2))))
+        V, P = T["geometry_msgs/msg/Vector3"], T["geometry_msgs/msg/Point"]
+        cs = [T["grasp_control_msgs/msg/Contact"](name=n, active=True, position=P(x=s * 0.05, y=0.1, z=0.0),
+                                                  normal=V(x=-s, y=0.0, z=0.0), normal_force=1.0,
+                                                  tangent_force=0.5 + 0.1 * m.sin(t), friction_coefficient=0.8,
+                                                  cone_margin=0.8 - 0.5 - 0.1 * m.sin(t))
+              for n, s in (("left", -1.0), ("right", 1.0))]
+        arr = T["grasp_control_msgs/msg/ContactArray"](header=hdr, contacts=cs)
+        js = T["sensor_msgs/msg/JointState"](header=hdr, name=["l1", "l2", "r1", "r2"],
+                                             position=np.array([0.1, 0.2, -0.1, -0.2]) * (1 + t),
+                                             velocity=np.zeros(4), effort=np.array([0.3, 0.1, -0.3, -0.1]))
+        for topic, msg, typ in (("/hand/desired", des, "grasp_control_msgs/msg/ExpectedState"),
+                                ("/sim/object_pose", pose, "geometry_msgs/msg/PoseStamped"),
+                                ("/sim/contacts", arr, "grasp_control_msgs/msg/ContactArray"),
+                                ("/joint_states", js, "sensor_msgs/msg/JointState")):
+            if topic != "/joint_states" or k % 2 == 0:      # joint states at half the rate
+                w.write(topic, bytes(store.serialize_cdr(msg, typ)), ns)
+    w.close()
+
+
+def test_plot_writes_pngs_for_every_topic_and_type(tmp_path):
+    import matplotlib.image as mpimg
+    _synthetic_hand_bag(tmp_path / "hand")
+    r = _run("bag_plot", str(tmp_path / "hand"), "-o", str(tmp_path / "plots"))
+    assert r.returncode == 0, r.stderr
+    names = sorted(p.name for p in (tmp_path / "plots").iterdir())
+    assert names == sorted(["rate__hand__desired.png", "rate__sim__object_pose.png", "rate__sim__contacts.png",
+                            "rate__joint_states.png", "position__hand__desired.png", "object_vs_desired.png",
+                            "contacts__sim__contacts.png", "joint_state__joint_states.png"])
+    for n in names:
+        img = mpimg.imread(tmp_path / "plots" / n)
+        assert img.shape[0] > 200 and img.shape[1] > 500 and img[..., :3].std() > 0.05, n   # not blank
+    assert "reading hand" in r.stderr   # tqdm progress bar
+    r = _run("bag_plot", str(tmp_path / "nobag"), "-o", str(tmp_path / "p2"))
+    assert r.returncode == 2 and "nobag" in r.stderr
