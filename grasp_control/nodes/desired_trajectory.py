@@ -9,7 +9,8 @@ from __future__ import annotations
 import sys
 
 from grasp_control.nodes.common import GraspNode, Param, RELIABLE_10, run_node, now_s
-from grasp_control.nodes.msgs import Expected, expected_to_msg
+from grasp_control.nodes.msgs import expected_to_msg
+from grasp_control.primitives.state import Expected
 from grasp_control.trajectories import make_trajectory
 from grasp_control_msgs.msg import ExpectedState
 
@@ -53,7 +54,7 @@ class DesiredTrajectory(GraspNode):
         w0 = time.perf_counter()
         t = now_s(self)
         x, xd, xdd = self.traj.sample(t)
-        e = Expected(t, list(self.p["names"]), x, xd, xdd, None, self.p["internal_force"] or None)
+        e = Expected(t, x, xd, xdd, None, self.p["internal_force"] or None, None, list(self.p["names"]))
         self.pub.publish(expected_to_msg(e, self.p["frame_id"]))
         self.stats.tick(w0, time.perf_counter())
 

@@ -5,14 +5,15 @@ coordinate name raises :class:`BadMessage` naming the field, and the node counts
 instead of acting on it (a node never dies of a malformed message)."""
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
 from grasp_control_msgs.msg import ExpectedState, RobotState
 
-__all__ = ["BadMessage", "Expected", "State", "expected_from_msg", "expected_to_msg",
-           "state_from_msg", "state_to_msg", "stamp_to_s", "s_to_stamp"]
+from grasp_control.primitives.state import Expected, State
+
+__all__ = ["BadMessage", "ReceivedState", "expected_from_msg", "expected_to_msg", "state_from_msg",
+           "state_to_msg", "stamp_to_s", "s_to_stamp"]
 
 
 class BadMessage(ValueError):
@@ -49,44 +50,18 @@ def _names(got: Sequence[str], expected: Sequence[str] | None, field: str) -> li
     return got
 
 
-@dataclass
-class Expected:
-    """wr(x_e, ẋ_e, ẍ_e, F_e, F_i) of eq. 4.10 with its stamp; None means nil."""
-    t: float
-    names: list[str]
-    x: np.ndarray | None
-    xd: np.ndarray | None
-    xdd: np.ndarray | None
-    F: np.ndarray | None
-    Fi: np.ndarray | None = None
-    xdi: np.ndarray | None = None
-
-    def extrapolate(self, t: float):
-        """x_e(t) = x_e + ẋ_e Δ + ½ ẍ_e Δ², ẋ_e(t) = ẋ_e + ẍ_e Δ, Δ = t − stamp (DESIGN: between
-        parent updates a child extrapolates the expected trajectory)."""
-        dt = max(0.0, t - self.t)
-        xd = self.xd if self.xd is not None else None
-        xdd = self.xdd
-        x = self.x
-        if x is not None and xd is not None:
-            x = x + xd * dt + (0.5 * xdd * dt * dt if xdd is not None else 0.0)
-        if xd is not None and xdd is not None:
-            xd = xd + xdd * dt
-        return x, xd, xdd
-
-
 def expected_from_msg(msg: ExpectedState, names: Sequence[str] | None, n_internal_force: int | None = None,
                       n_internal_velocity: int | None = None) -> Expected:
     n = len(names) if names is not None else len(msg.name)
     return Expected(
         t=stamp_to_s(msg.header.stamp),
-        names=_names(msg.name, names, "name"),
         x=_arr(msg.position, n, "position"),
         xd=_arr(msg.velocity, n, "velocity"),
         xdd=_arr(msg.acceleration, n, "acceleration"),
         F=_arr(msg.force, n, "force"),
         Fi=_arr(msg.internal_force, n_internal_force, "internal_force"),
         xdi=_arr(msg.internal_velocity, n_internal_velocity, "internal_velocity"),
+        names=_names(msg.name, names, "name"),
     )
 
 
@@ -104,47 +79,41 @@ def expected_to_msg(e: Expected, frame_id: str = "") -> ExpectedState:
     return m
 
 
-@dataclass
-class State:
-    """rd() of ch. 4 with the uncompensated dynamics (M, C, N) or None when compensated."""
-    t: float
-    names: list[str]
-    x: np.ndarray
-    xd: np.ndarray
-    xdd: np.ndarray | None = None
-    F: np.ndarray | None = None
-    Fi: np.ndarray | None = None
-    xdi: np.ndarray | None = None
+class ReceivedState(State):
+    """A :class:`State` with the dynamic attributes that travelled with it (None = compensated)."""
     M: np.ndarray | None = None
     C: np.ndarray | None = None
     N: np.ndarray | None = None
 
 
-def state_from_msg(msg: RobotState, names: Sequence[str] | None) -> State:
+def state_from_msg(msg: RobotState, names: Sequence[str] | None) -> ReceivedState:
     n = len(names) if names is not None else len(msg.name)
     x = _arr(msg.position, n, "position", allow_empty=False)
     xd = _arr(msg.velocity, n, "velocity", allow_empty=False)
     d = int(msg.dynamics_dim)
-    M = C = N = None
+    s = ReceivedState(stamp_to_s(msg.header.stamp), x, xd, _arr(msg.acceleration, n, "acceleration"),
+                      _arr(msg.force, n, "force"), _arr(msg.internal_force, None, "internal_force"),
+                      _arr(msg.internal_velocity, None, "internal_velocity"), _names(msg.name, names, "name"))
     if len(msg.mass_matrix):
-        M = _arr(msg.mass_matrix, d * d, "mass_matrix").reshape(d, d)
-        C = _arr(msg.coriolis_matrix, d * d, "coriolis_matrix").reshape(d, d)
-        N = _arr(msg.gravity_force, d, "gravity_force")
-    return State(stamp_to_s(msg.header.stamp), _names(msg.name, names, "name"), x, xd,
-                 _arr(msg.acceleration, n, "acceleration"), _arr(msg.force, n, "force"),
-                 _arr(msg.internal_force, None, "internal_force"),
-                 _arr(msg.internal_velocity, None, "internal_velocity"), M, C, N)
+        s.M = _arr(msg.mass_matrix, d * d, "mass_matrix").reshape(d, d)
+        s.C = _arr(msg.coriolis_matrix, d * d, "coriolis_matrix").reshape(d, d)
+        s.N = _arr(msg.gravity_force, d, "gravity_force")
+    return s
 
 
-def state_to_msg(s: State, frame_id: str = "") -> RobotState:
+def state_to_msg(s: State, M=None, C=None, N=None, frame_id: str = "", internal_force_names=(),
+                 internal_velocity_names=()) -> RobotState:
+    """RobotState from rd() and the uncompensated dynamics (None: compensated, sent empty)."""
     m = RobotState()
     s_to_stamp(s.t, m.header.stamp)
     m.header.frame_id = frame_id
     m.name = list(s.names)
     m.position, m.velocity = _fill(s.x), _fill(s.xd)
     m.acceleration, m.force = _fill(s.xdd), _fill(s.F)
-    m.internal_force, m.internal_velocity = _fill(s.Fi), _fill(s.xdi)
-    if s.M is not None:
-        m.dynamics_dim = int(s.M.shape[0])
-        m.mass_matrix, m.coriolis_matrix, m.gravity_force = _fill(s.M), _fill(s.C), _fill(s.N)
+    m.internal_force_name, m.internal_force = list(internal_force_names) if s.Fi is not None else [], _fill(s.Fi)
+    m.internal_velocity_name = list(internal_velocity_names) if s.xdi is not None else []
+    m.internal_velocity = _fill(s.xdi)
+    if M is not None:
+        m.dynamics_dim = int(M.shape[0])
+        m.mass_matrix, m.coriolis_matrix, m.gravity_force = _fill(M), _fill(C), _fill(N)
     return m

@@ -271,8 +271,17 @@ class AttachedRobot(Robot):
     kind = "ATTACH"
 
     def __init__(self, J, G, h, payload, robots, h_inv, Jdot, Gdot, H, names, name,
-                 internal_force_names, fd_eps):
+                 internal_force_names, fd_eps, x0=None):
         self.payload = payload
+        # h = None: the payload position is not a function of θ (e.g. rolling contacts); it is
+        # bookkept by integrating the well-defined object velocity, eq. 4.20 (§4.4, last part)
+        self._x_int = None if h is None else False
+        if h is None:
+            if x0 is None:
+                raise PrimitiveError(f"ATTACH({name}): h is nil, so the initial payload position x0 is required")
+            self._x_int = _finite_vec(x0, None, f"ATTACH({name})", "x0").copy()
+            self._t_int = None
+            self._xd_int = None
         self.robots = list(robots)
         children = ([payload] if payload is not None else []) + self.robots
         self._Jf, self._Gf, self._hf, self._hinv = J, G, h, h_inv
@@ -289,7 +298,7 @@ class AttachedRobot(Robot):
             r.refresh()
         st = [r.rd() for r in self.robots]
         theta = np.concatenate([s.x for s in st])
-        x = _finite_vec(h(theta), None, f"ATTACH({name})", "h(theta)")
+        x = self._x_int.copy() if h is None else _finite_vec(h(theta), None, f"ATTACH({name})", "h(theta)")
         p = x.shape[0]
         if payload is not None and payload.n != p:
             raise DimensionError(f"ATTACH({name}): payload {payload.name!r} has {payload.n} coordinates, "
@@ -374,6 +383,15 @@ class AttachedRobot(Robot):
         self._H_prev = H
         return H
 
+    def _integrated_position(self, t: float) -> np.ndarray:
+        """Predictor of the payload position bookkept from the object velocity (§4.4): Heun's
+        method, x_pred = x + Δ ẋ_prev here, corrected with the new ẋ in :meth:`_kin`."""
+        self._int_dt = 0.0
+        if self._t_int is not None and self._xd_int is not None and t > self._t_int:
+            self._int_dt = t - self._t_int
+            return self._x_int + self._int_dt * self._xd_int
+        return self._x_int.copy()
+
     def _K(self, J):
         K = null_space_rows(J, reference=self._K_prev)
         self._K_prev = K
@@ -389,7 +407,11 @@ class AttachedRobot(Robot):
         st = [r.rd() for r in self.robots]
         theta = np.concatenate([s.x for s in st])
         thetad = np.concatenate([s.xd for s in st])
-        x = _finite_vec(self._hf(theta), self.n, who, "h(theta)")
+        t_now = max(s.t for s in st)
+        if self._hf is None:
+            x = self._integrated_position(t_now)
+        else:
+            x = _finite_vec(self._hf(theta), self.n, who, "h(theta)")
         q = Config(theta, x)
         J, G = self._J(q), self._G(q)
         if self.n_redundant:
@@ -403,6 +425,12 @@ class AttachedRobot(Robot):
         # external velocity, eq. 4.20: ẋ = (G Gᵀ)⁻¹ G J θ̇ ; internal, eq. 4.21: ẋ_i = K θ̇
         Jtd = J @ thetad
         xd = np.linalg.solve(G @ G.T, G @ Jtd)
+        if self._hf is None:
+            if self._int_dt > 0.0:      # corrector: trapezoid of the previous and the new ẋ
+                self._x_int = self._x_int + 0.5 * self._int_dt * (self._xd_int + xd)
+                x = self._x_int.copy()
+                q = Config(theta, x)
+            self._xd_int, self._t_int = xd, t_now
         qd = Config(thetad, xd)
         Jdot, Gdot = self._Jdot(q, qd), self._Gdot(q, qd)
         p, r = self.n, self.n_redundant
@@ -551,7 +579,7 @@ def _block_diag2(A, B):
 
 def attach(J, G, h, payload, robots, *, h_inv=None, Jdot=None, Gdot=None, H=None,
            names: Sequence[str] | None = None, name: str = "attach",
-           internal_force_names: Sequence[str] | None = None, fd_eps: float = 1e-6) -> Robot:
+           internal_force_names: Sequence[str] | None = None, fd_eps: float = 1e-6, x0=None) -> Robot:
     """ATTACH(J, G, h, payload, robot-list) of §4.2 and §4.4.
 
     J(q) θ̇ = Gᵀ(q) ẋ (4.2) with q = :class:`Config` (θ, x): ``J`` and ``G`` are callables of q
@@ -562,6 +590,10 @@ def attach(J, G, h, payload, robots, *, h_inv=None, Jdot=None, Gdot=None, H=None
     differences of J, G along q̇). ``H(q)``: internal-force basis (default: orthonormal rows
     spanning N(G) kept continuous in time, eq. 4.11). J with more columns than rows creates
     internal motions (K spanning N(J), extended Jacobian, eqs. 4.15–4.21).
+
+    ``h = None`` with ``x0``: the payload position is not a function of θ (rolling contacts,
+    nonholonomic constraints) and is bookkept by integrating ẋ = (GGᵀ)⁻¹GJθ̇ (eq. 4.20) between
+    evaluations, starting from x0 — the thesis' "integrate the object velocity" (§4.4).
     """
     if not robots:
         raise PrimitiveError(f"ATTACH({name}): the robot list is empty")
@@ -570,10 +602,10 @@ def attach(J, G, h, payload, robots, *, h_inv=None, Jdot=None, Gdot=None, H=None
             raise PrimitiveError(f"ATTACH({name}): {r!r} is not a robot")
     if payload is not None and not (isinstance(payload, Robot) or _looks_like_robot(payload)):
         raise PrimitiveError(f"ATTACH({name}): payload {payload!r} is not a robot")
-    if not callable(h):
-        raise PrimitiveError(f"ATTACH({name}): h must be a callable θ ↦ x")
+    if h is not None and not callable(h):
+        raise PrimitiveError(f"ATTACH({name}): h must be a callable θ ↦ x, or None with x0")
     return AttachedRobot(J, G, h, payload, robots, h_inv, Jdot, Gdot, H, names, name,
-                         internal_force_names, fd_eps)
+                         internal_force_names, fd_eps, x0)
 
 
 def _looks_like_robot(r) -> bool:

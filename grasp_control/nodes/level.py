@@ -1,0 +1,200 @@
+"""LevelNode: a node that hosts one level of a primitives tree.
+
+The hosted robot (built from the pure library once the daughters' first states arrived) has
+proxies as its leaves. Per tick t (the sim time carried by the daughters' state stamps):
+
+1. when every daughter's state stamped t has arrived and this level is due at t, publish this
+   level's rd() (with its uncompensated M, C, N) on ``state`` — if the parent is due at t;
+2. in lockstep, if the parent is due at t, wait for the parent's expected state stamped t
+   (it needs our state first; see docs/ARCHITECTURE.md "lockstep protocol");
+3. run the hosted controllers (``root.tick(t)``), which write through the proxies.
+
+A parent silent for ``parent_timeout`` wall seconds makes the level hold the last expected
+position with zero velocity and the last forces, with an ERROR on /diagnostics; a new parent
+message resumes normal operation.
+"""
+from __future__ import annotations
+
+import time
+from typing import Callable, Sequence
+
+import numpy as np
+from grasp_control_msgs.msg import ExpectedState, RobotState
+
+from grasp_control.nodes.common import ERROR, OK, WARN, ConfigError, GraspNode, Param, RELIABLE_10, BEST_EFFORT_1
+from grasp_control.nodes.msgs import BadMessage, expected_from_msg, state_to_msg
+from grasp_control.primitives.state import Expected
+
+__all__ = ["LevelNode", "LEVEL_PARAMS"]
+
+LEVEL_PARAMS = [
+    Param("mode", str, "lockstep", "lockstep (wait for the parent's message at its due ticks: "
+          "deterministic) or realtime (use the latest parent message)", choices=("lockstep", "realtime")),
+    Param("sim_rate", float, 1000.0, "rate of the simulator's state stream (Hz); all rates divide it",
+          range=(1.0, 100000.0)),
+    Param("rate", float, 1000.0, "rate of this level (Hz)", range=(0.1, 100000.0)),
+    Param("parent_rate", float, 0.0, "rate of the parent level (Hz); 0 = no lockstep parent "
+          "(top of the tree, fed by a desired trajectory)", range=(0.0, 100000.0)),
+    Param("parent_timeout", float, 0.5, "wall seconds without the parent's message before "
+          "holding (ERROR on /diagnostics)", range=(0.01, 60.0)),
+]
+
+
+def _on_grid(t: float, rate: float) -> bool:
+    k = t * rate
+    return abs(k - round(k)) < 1e-6
+
+
+class LevelNode(GraspNode):
+    """Subclasses: set PARAMS (LEVEL_PARAMS + their own), create their proxies in __init__
+    (``self.daughters``), and implement :meth:`build` returning (root robot, the robot whose
+    rd() is published up) once every daughter has a state."""
+
+    def __init__(self, node_name: str, **kw):
+        super().__init__(node_name, **kw)
+        p = self.p
+        for key in ("rate", "parent_rate"):
+            r = p[key]
+            if r and abs(p["sim_rate"] / r - round(p["sim_rate"] / r)) > 1e-9:
+                raise ConfigError(f"parameter '{key}' = {r} must divide sim_rate = {p['sim_rate']}")
+        self.lockstep = p["mode"] == "lockstep"
+        self.qos = RELIABLE_10 if self.lockstep else BEST_EFFORT_1
+        self.daughters: list = []
+        self.root = None          # the hosted (controlled) robot
+        self.top = None           # robot whose rd() is published up
+        self.state_pub = self.create_publisher(RobotState, "~/state", self.qos)
+        self.expected_sub = self.create_subscription(ExpectedState, "~/expected", self._on_expected, RELIABLE_10)
+        self.parent_msg: Expected | None = None
+        self.parent_wall = None
+        self.holding = False
+        self._pending_t = None
+        self._pending_since = None
+        self._last_t = None
+        self.ticks = 0
+        self.stats = self.loop("tick", 1.0 / p["rate"])
+        self._watchdog = self.create_timer(0.05, self._check_parent, clock=__import__("rclpy").clock.Clock())
+
+    # ------------------------------------------------------------------ to implement
+    def build(self):  # pragma: no cover - interface
+        raise NotImplementedError
+
+    def expected_names(self) -> Sequence[str]:
+        return self.root.names
+
+    # ------------------------------------------------------------------ daughters' states
+    def attach_daughters(self, daughters: Sequence) -> None:
+        self.daughters = list(daughters)
+        for d in self.daughters:
+            d.on_message = self._on_daughter
+
+    def _on_daughter(self, _state) -> None:
+        if any(d.latest is None for d in self.daughters):
+            return
+        ts = {round(d.latest.t, 9) for d in self.daughters}
+        if len(ts) != 1:
+            return                    # wait until all daughters report the same tick
+        t = self.daughters[0].latest.t
+        if self._last_t is not None and t <= self._last_t + 1e-12:
+            return
+        if self.root is None:
+            try:
+                self.root, self.top = self.build()
+            except ValueError as exc:   # e.g. a singular configuration: say why, keep waiting
+                self.get_logger().error(f"cannot build the tree yet: {exc}", throttle_duration_sec=2.0)
+                return
+            self.get_logger().info("hosting:\n" + self.root.tree())
+        if not _on_grid(t, self.p["rate"]):
+            return
+        self._last_t = t
+        self.root.refresh()
+        top = self.p["parent_rate"] == 0
+        parent_due = not top and _on_grid(t, self.p["parent_rate"])
+        if parent_due or top:          # the top publishes its state (e.g. /hand/state) every tick
+            self._publish_state(t)
+        if self.lockstep and parent_due and not self.holding and not self._have_parent(t):
+            self._pending_t, self._pending_since = t, time.monotonic()
+            return
+        self._run(t)
+
+    def _have_parent(self, t: float) -> bool:
+        return self.parent_msg is not None and abs(self.parent_msg.t - t) < 1e-9
+
+    def _publish_state(self, t: float) -> None:
+        r = self.top
+        s = r.rd()
+        self.state_pub.publish(state_to_msg(s, r.M(), r.C(), r.N(),
+                                            internal_force_names=r.internal_force_names,
+                                            internal_velocity_names=r.internal_velocity_names))
+
+    # ------------------------------------------------------------------ parent's expected state
+    def _on_expected(self, msg: ExpectedState) -> None:
+        if self.root is None:
+            return
+        r = self.root
+        try:
+            e = expected_from_msg(msg, r.names, n_internal_force=len(r.internal_force_names) or None,
+                                  n_internal_velocity=len(r.internal_velocity_names) or None)
+        except BadMessage as exc:
+            self.reject("expected", str(exc))
+            return
+        self.parent_msg = e
+        self.parent_wall = time.monotonic()
+        if self.holding:
+            self.holding = False
+            self.set_status(OK, "parent back: tracking")
+            self.get_logger().info("parent is back: resuming")
+        self.root.wr(e)
+        if self._pending_t is not None and abs(e.t - self._pending_t) < 1e-9:
+            t, self._pending_t = self._pending_t, None
+            self._run(t)
+
+    def _check_parent(self) -> None:
+        timeout = self.p["parent_timeout"]
+        now = time.monotonic()
+        waiting = self._pending_t is not None and now - self._pending_since > timeout
+        silent = (not self.lockstep and self.p["parent_rate"] > 0 and self.parent_wall is not None
+                  and now - self.parent_wall > timeout)
+        if (waiting or silent) and not self.holding:
+            self._hold()
+            if self._pending_t is not None:
+                t, self._pending_t = self._pending_t, None
+                self._run(t)
+
+    def _hold(self) -> None:
+        self.holding = True
+        last = self.parent_msg
+        s = self.root.rd()
+        x = s.x if last is None or last.x is None else last.at(s.t).x
+        z = np.zeros(self.root.n)
+        self.root.wr(Expected(s.t, x, z, z, None if last is None else last.F,
+                              None if last is None else last.Fi, None, self.root.names))
+        msg = "holding: parent silent for more than %.2f s" % self.p["parent_timeout"]
+        self.set_status(ERROR, msg)
+        self.get_logger().error(msg)
+
+    def _hold_refresh(self, t: float) -> None:
+        # keep the held expected stamped now, so it is not extrapolated
+        d = getattr(self.root, "desired", None)
+        if d is not None:
+            self.root.desired = Expected(t, d.x, d.xd, d.xdd, d.F, d.Fi, d.xdi, d.names)
+
+    # ------------------------------------------------------------------ tick
+    def _run(self, t: float) -> None:
+        w0 = time.perf_counter()
+        if self.holding:
+            self._hold_refresh(t)
+        try:
+            self.root.tick(t)
+        except ValueError as exc:
+            self.get_logger().error(f"tick at t={t:.4f} failed: {exc}", throttle_duration_sec=1.0)
+            self.set_status(ERROR, f"tick failed: {exc}")
+        self.after_tick(t)
+        self.ticks += 1
+        self.stats.tick(w0, time.perf_counter())
+
+    def after_tick(self, t: float) -> None:
+        """Hook for subclasses (e.g. the top node publishes /hand/state)."""
+
+    def extra_diagnostics(self):
+        return [("ticks", str(self.ticks)), ("holding", str(self.holding)),
+                ("last_tick_sim_time", f"{self._last_t if self._last_t is not None else float('nan'):.4f}")]

@@ -1,0 +1,153 @@
+"""Proxies: robots whose rd/wr cross a process boundary.
+
+A proxy satisfies the robot interface of :mod:`grasp_control.primitives` — ``names``, ``M()``,
+``C()``, ``N()``, ``rd()``, ``wr()`` — so the same ATTACH and CONTROL code runs in one process and
+distributed (DESIGN.md, layer 4). Two kinds:
+
+- :class:`StateProxy` — a daughter level hosted by another node: ``rd()`` is the latest
+  grasp_control_msgs/RobotState on ``/<robot>/state`` (its M, C, N travel with it when they are
+  not compensated), ``wr()`` publishes grasp_control_msgs/ExpectedState on ``/<robot>/expected``.
+- :class:`JointLeafProxy` — a leaf DEFINE robot standing for simulated (or real) hardware: ``rd()``
+  is the latest sensor_msgs/JointState on ``/<leaf>/joint_states``, ``wr()`` publishes the torque
+  F_e as the effort of a JointState on ``/<leaf>/effort_command`` stamped with the sim time of
+  the state it answers (the lockstep key); M, C, N are evaluated locally from the model
+  (the leaf's DEFINE attributes).
+"""
+from __future__ import annotations
+
+from typing import Callable, Sequence
+
+import numpy as np
+from grasp_control_msgs.msg import ExpectedState, RobotState
+from sensor_msgs.msg import JointState
+
+from grasp_control.nodes.msgs import BadMessage, expected_to_msg, s_to_stamp, state_from_msg, stamp_to_s
+from grasp_control.primitives.robot import Robot
+from grasp_control.primitives.state import Expected, State
+
+__all__ = ["StateProxy", "JointLeafProxy"]
+
+
+class _Proxy(Robot):
+    kind = "PROXY"
+
+    def __init__(self, node, name, names, internal_force_names=(), internal_velocity_names=()):
+        super().__init__(name, names, internal_force_names, internal_velocity_names)
+        self.node = node
+        self.latest: State | None = None
+        self.received = 0
+        self.on_message: Callable[[State], None] | None = None
+
+    def _rd(self) -> State:
+        if self.latest is None:
+            raise RuntimeError(f"proxy {self.name}: no state received yet")
+        return self.latest
+
+    def refresh(self) -> None:   # the state is whatever arrived last; nothing to invalidate
+        self._cache.clear()
+
+
+class StateProxy(_Proxy):
+    """A daughter level running in another node (``/<name>/state`` up, ``/<name>/expected`` down)."""
+
+    def __init__(self, node, name: str, names: Sequence[str], *, qos, internal_force_names=(),
+                 internal_velocity_names=(), state_topic: str | None = None,
+                 expected_topic: str | None = None):
+        super().__init__(node, name, names, internal_force_names, internal_velocity_names)
+        self.state_topic = state_topic or f"/{name}/state"
+        self.expected_topic = expected_topic or f"/{name}/expected"
+        self._pub = node.create_publisher(ExpectedState, self.expected_topic, qos)
+        self._sub = node.create_subscription(RobotState, self.state_topic, self._cb, qos)
+        self._dyn = (None, None, None)
+
+    def _cb(self, msg: RobotState) -> None:
+        try:
+            s = state_from_msg(msg, self.names)
+        except BadMessage as exc:
+            self.node.reject(self.state_topic, str(exc))
+            return
+        d = self.dyn_dim
+        if s.M is not None and s.M.shape != (d, d):
+            self.node.reject(self.state_topic, f"dynamics_dim {s.M.shape[0]}, expected {d}")
+            return
+        self._dyn = (s.M, s.C, s.N)
+        self.latest = State(s.t, s.x, s.xd, s.xdd, s.F, s.Fi, s.xdi, self.names)
+        self.received += 1
+        if self.on_message is not None:
+            self.on_message(self.latest)
+
+    def _M(self):
+        return self._dyn[0]
+
+    def _C(self):
+        return self._dyn[1]
+
+    def _N(self):
+        return self._dyn[2]
+
+    def wr(self, e: Expected) -> None:
+        self._pub.publish(expected_to_msg(Expected(e.t, e.x, e.xd, e.xdd, e.F, e.Fi, e.xdi, self.names)))
+
+    def describe(self) -> str:
+        return f"{self.name}: PROXY of another node ({self.state_topic} up, {self.expected_topic} down), " \
+               f"dims {self._dims()}"
+
+
+class JointLeafProxy(_Proxy):
+    """A leaf robot (joint torques in, joint positions/velocities out) behind two JointState
+    topics; M, C, N are the leaf's DEFINE attributes evaluated locally."""
+
+    def __init__(self, node, name: str, joint_names: Sequence[str], *, M, C, N, qos,
+                 state_topic: str | None = None, effort_topic: str | None = None):
+        super().__init__(node, name, joint_names)
+        self.state_topic = state_topic or f"/{name}/joint_states"
+        self.effort_topic = effort_topic or f"/{name}/effort_command"
+        self._Mf, self._Cf, self._Nf = M, C, N
+        self._pub = node.create_publisher(JointState, self.effort_topic, qos)
+        self._sub = node.create_subscription(JointState, self.state_topic, self._cb, qos)
+        self.last_effort: np.ndarray | None = None
+
+    def _cb(self, msg: JointState) -> None:
+        n = self.n
+        try:
+            if list(msg.name) != self.names:
+                raise BadMessage(f"field 'name' is {list(msg.name)}; expected {self.names}")
+            x = np.asarray(msg.position, dtype=float)
+            xd = np.asarray(msg.velocity, dtype=float)
+            if x.shape != (n,) or xd.shape != (n,):
+                raise BadMessage(f"position/velocity have lengths {x.size}/{xd.size}, expected {n}")
+            if not (np.all(np.isfinite(x)) and np.all(np.isfinite(xd))):
+                raise BadMessage("position or velocity contains NaN or Inf")
+            tau = np.asarray(msg.effort, dtype=float)
+            F = tau if tau.shape == (n,) and np.all(np.isfinite(tau)) else None
+        except BadMessage as exc:
+            self.node.reject(self.state_topic, str(exc))
+            return
+        self.latest = State(stamp_to_s(msg.header.stamp), x, xd, None, F, None, None, self.names)
+        self.received += 1
+        if self.on_message is not None:
+            self.on_message(self.latest)
+
+    def _M(self):
+        return self._Mf(self.rd())
+
+    def _C(self):
+        return self._Cf(self.rd())
+
+    def _N(self):
+        return self._Nf(self.rd())
+
+    def wr(self, e: Expected) -> None:
+        if e.F is None:
+            return
+        m = JointState()
+        # answer the state this command is computed from: the lockstep key
+        s_to_stamp(self.latest.t if self.latest is not None else e.t, m.header.stamp)
+        m.name = list(self.names)
+        m.effort = [float(v) for v in e.F]
+        self.last_effort = np.asarray(e.F, dtype=float)
+        self._pub.publish(m)
+
+    def describe(self) -> str:
+        return f"{self.name}: DEFINE leaf behind {self.state_topic} / {self.effort_topic}, dims {self._dims()}; " \
+               "dynamics M, C, N from the model"
