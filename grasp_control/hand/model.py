@@ -73,7 +73,6 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
-from scipy.linalg import block_diag
 
 from grasp_control.control.internal_force import ConeSpec
 from grasp_control.errors import DimensionError, SingularityError
@@ -339,6 +338,11 @@ class PlanarHand:
         self._c_mid = 0.5 * (c[0] + c[1])
         dc = c[1] - c[0]
         self._c_angle = math.atan2(dc[1], dc[0])
+        contacts = []
+        for i, F in enumerate(self._fingers):
+            contacts.append(Contact("point_friction", np.array([*c[i], 0.0]),
+                                    np.array([*self.n_box[i], 0.0]), mu=F.mu))
+        self._G_box = grasp_map(contacts, planar=True, frame="object")   # eq. 2.6, box axes
 
     def with_grasp(self, x_b0, x_f0) -> "PlanarHand":
         """A hand (sharing the read-only model data) whose box-fixed contact points are
@@ -447,7 +451,10 @@ class PlanarHand:
         fn = "PlanarHand.J"
         th = _vec(theta, 4, fn, "theta")
         b = _scalar(box_theta, fn, "box_theta")
-        return block_diag(*[self._J_side(i, F, th[2 * i:2 * i + 2], b) for i, F in enumerate(self._fingers)])
+        out = np.zeros((4, 4))
+        for i, F in enumerate(self._fingers):
+            out[2 * i:2 * i + 2, 2 * i:2 * i + 2] = self._J_side(i, F, th[2 * i:2 * i + 2], b)
+        return out
 
     def Jdot(self, theta, thetadot, box_theta: float = 0.0, box_thetadot: float = 0.0) -> np.ndarray:
         """d/dt J(θ(t), β(t)) along θ̇ = thetadot, β̇ = box_thetadot (4×4 block diagonal).
@@ -459,16 +466,16 @@ class PlanarHand:
         thd = _vec(thetadot, 4, fn, "thetadot")
         b = _scalar(box_theta, fn, "box_theta")
         bd = _scalar(box_thetadot, fn, "box_thetadot")
-        blocks = []
+        out = np.zeros((4, 4))
         for i, F in enumerate(self._fingers):
             q, v = th[2 * i:2 * i + 2], thd[2 * i:2 * i + 2]
             dJ = F.chain.jacobian_dot(q, v, F.tip)
             Jw = F.chain.jacobian(q, F.tip)[3:]
             e = np.zeros(3)
             e[:2] = F.radius * self._e(i, b)
-            edot = bd * np.cross(_Z, e)
-            blocks.append((dJ[:3] - skew(e) @ dJ[3:] - skew(edot) @ Jw)[:2])
-        return block_diag(*blocks)
+            edot = np.array([-bd * e[1], bd * e[0], 0.0])         # β̇ ẑ × e
+            out[2 * i:2 * i + 2, 2 * i:2 * i + 2] = (dJ[:3] - skew(e) @ dJ[3:] - skew(edot) @ Jw)[:2]
+        return out
 
     def finger_ik(self, side: str, p_contact, elbow_sign_from=None, box_theta: float = 0.0
                   ) -> np.ndarray:
@@ -559,22 +566,22 @@ class PlanarHand:
         o = 0.5 * (xf[:2] + xf[2:]) - _rot(th) @ self._c_mid
         return np.array([o[0], o[1], th])
 
-    def _contacts(self, th: float) -> list[Contact]:
-        R = _rot(th)
-        out = []
-        for i, F in enumerate(self._fingers):
-            r, n = np.zeros(3), np.zeros(3)
-            r[:2], n[:2] = R @ self.c_box[i], R @ self.n_box[i]
-            out.append(Contact("point_friction", r, n, mu=F.mu))
-        return out
-
     def G(self, x_b) -> np.ndarray:
         """Planar grasp map (eq. 2.6), 3×4: world-axes finger forces (f_x, f_y) per finger →
-        box wrench (f_x, f_y, τ_z) about the box reference point. Built with
-        ``contact.grasp_map(..., planar=True, frame='object')`` from contacts expressed in world
-        axes at the box origin (r_i = R(θ) c_i). Gᵀ ẋ_b = d/dt g_inv(x_b)."""
+        box wrench (f_x, f_y, τ_z) about the box reference point; Gᵀ ẋ_b = d/dt g_inv(x_b).
+
+        G(x_b) = diag(R, 1) G_o diag(Rᵀ, Rᵀ), R = R(θ), with G_o the box-frame map
+        ``contact.grasp_map(contacts at c_i with normals n_i, planar=True, frame='object')``
+        computed once per grasp (so G's third row is (−r_y, r_x) per finger, r_i = R c_i)."""
         x = _vec(x_b, 3, "PlanarHand.G", "x_b")
-        return grasp_map(self._contacts(x[2]), planar=True, frame="object")
+        c, s = math.cos(x[2]), math.sin(x[2])
+        R = np.array([[c, -s], [s, c]])
+        G = np.empty((3, 4))
+        G[:2] = R @ self._G_box[:2]
+        G[2] = self._G_box[2]
+        G[:, :2] = G[:, :2] @ R.T
+        G[:, 2:] = G[:, 2:] @ R.T
+        return G
 
     def Gdot(self, x_b, xdot_b) -> np.ndarray:
         """dG/dt along ẋ_b: only the torque row changes, d/dt (−r_y, r_x) = −ω (r_x, r_y) with
