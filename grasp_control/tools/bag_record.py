@@ -36,6 +36,7 @@ from grasp_control.tools.bagfmt import BagError, TopicInfo
 PROG = "bag_record"
 REORDER_WINDOW_NS = 100_000_000
 FLUSH_INTERVAL_S = 0.5
+MAX_BATCH = 200
 
 
 def parser() -> argparse.ArgumentParser:
@@ -150,6 +151,22 @@ def _record(args, argv, writer: bagfmt.BagWriter) -> int:
 
     def make_cb(topic):
         def cb(data, info):
+            one(data, info)
+            # The SingleThreadedExecutor takes ONE message per subscription per wait-set
+            # iteration (~0.3 ms each here); at 1 kHz a backlog of up to 1 s built up. Take
+            # what is already queued on this subscription now (the executor's own take call).
+            sub = subs.get(topic)
+            for _ in range(MAX_BATCH):
+                try:
+                    with sub.handle:
+                        got = sub.handle.take_message(sub.msg_type, True)
+                except Exception:
+                    return
+                if got is None:
+                    return
+                one(*got)
+
+        def one(data, info):
             lt = clock.now().nanoseconds if sim else info["received_timestamp"]
             seq = info.get("publication_sequence_number") or 0
             writer.push(topic, data, lt, info["source_timestamp"], seq)
