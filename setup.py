@@ -12,6 +12,10 @@ PACKAGE = "grasp_control"
 # (executable, module:function). Keep README's table of executables in step with this list.
 EXECUTABLES = [
     ("desired_trajectory", "grasp_control.nodes.desired_trajectory:main"),
+    ("bag_record", "grasp_control.tools.bag_record:entry"),
+    ("bag_play", "grasp_control.tools.bag_play:entry"),
+    ("bag_compare", "grasp_control.tools.bag_compare:entry"),
+    ("bag_plot", "grasp_control.tools.bag_plot:entry"),
 ]
 
 setup(
