@@ -12,10 +12,15 @@ PACKAGE = "grasp_control"
 # (executable, module:function). Keep README's table of executables in step with this list.
 EXECUTABLES = [
     ("desired_trajectory", "grasp_control.nodes.desired_trajectory:main"),
+    ("pd_finger", "grasp_control.nodes.hand_nodes:main_pd"),
+    ("ff_fingers", "grasp_control.nodes.hand_nodes:main_ff"),
+    ("ct_hand", "grasp_control.nodes.hand_nodes:main_ct"),
     ("bag_record", "grasp_control.tools.bag_record:entry"),
     ("bag_play", "grasp_control.tools.bag_play:entry"),
     ("bag_compare", "grasp_control.tools.bag_compare:entry"),
     ("bag_plot", "grasp_control.tools.bag_plot:entry"),
+    ("sim_bridge", "sim_bridge.node:main"),
+    ("bringup", "grasp_control.tools.bringup:entry"),
 ]
 
 setup(

@@ -396,6 +396,11 @@ class PlanarHand:
         return self._theta0.copy(), self._xb0.copy()
 
     # ------------------------------------------------------------------ finger dynamics (eq. 3.3)
+    def finger_joint_names(self, side: str) -> list[str]:
+        """The MJCF joint names of one finger, in chain order (the coordinates of its leaf robot)."""
+        _, F = self._finger(side, "PlanarHand.finger_joint_names")
+        return list(F.chain.joint_names)
+
     def M_finger(self, side: str, theta) -> np.ndarray:
         """2×2 inertia matrix M_l or M_r (eq. 3.1) of one finger at its angles θ (2,)."""
         fn = "PlanarHand.M_finger"

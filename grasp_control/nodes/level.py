@@ -37,6 +37,8 @@ LEVEL_PARAMS = [
           "(top of the tree, fed by a desired trajectory)", range=(0.0, 100000.0)),
     Param("parent_timeout", float, 0.5, "wall seconds without the parent's message before "
           "holding (ERROR on /diagnostics)", range=(0.01, 60.0)),
+    Param("state_topic", str, "~/state", "where this level's rd() is published (up the tree)"),
+    Param("expected_topic", str, "~/expected", "where this level's wr() arrives from its parent"),
 ]
 
 
@@ -62,8 +64,8 @@ class LevelNode(GraspNode):
         self.daughters: list = []
         self.root = None          # the hosted (controlled) robot
         self.top = None           # robot whose rd() is published up
-        self.state_pub = self.create_publisher(RobotState, "~/state", self.qos)
-        self.expected_sub = self.create_subscription(ExpectedState, "~/expected", self._on_expected, RELIABLE_10)
+        self.state_pub = self.create_publisher(RobotState, p["state_topic"], self.qos)
+        self.expected_sub = self.create_subscription(ExpectedState, p["expected_topic"], self._on_expected, RELIABLE_10)
         self.parent_msg: Expected | None = None
         self.parent_wall = None
         self.holding = False
@@ -72,6 +74,9 @@ class LevelNode(GraspNode):
         self._last_t = None
         self.ticks = 0
         self.stats = self.loop("tick", 1.0 / p["rate"])
+        if self.lockstep:  # throughput in wall time, reported beside the sim-time periodicity
+            from grasp_control.timing import LoopStats
+            self.wall_stats = LoopStats(1.0 / p["rate"], late_factor=float("inf"))
         self._watchdog = self.create_timer(0.05, self._check_parent, clock=__import__("rclpy").clock.Clock())
 
     # ------------------------------------------------------------------ to implement
@@ -190,11 +195,20 @@ class LevelNode(GraspNode):
             self.set_status(ERROR, f"tick failed: {exc}")
         self.after_tick(t)
         self.ticks += 1
-        self.stats.tick(w0, time.perf_counter())
+        w1 = time.perf_counter()
+        if self.lockstep:   # periodicity in sim time (wall-clock lateness means nothing in lockstep)
+            self.stats.tick(t, t + (w1 - w0))
+            self.wall_stats.tick(w0, w1)
+        else:
+            self.stats.tick(w0, w1)
 
     def after_tick(self, t: float) -> None:
         """Hook for subclasses (e.g. the top node publishes /hand/state)."""
 
     def extra_diagnostics(self):
-        return [("ticks", str(self.ticks)), ("holding", str(self.holding)),
+        extra = []
+        if self.lockstep:
+            extra.append(("wall_rate_hz", f"{self.wall_stats.rate:.6g}"))
+            self.wall_stats.reset_window()
+        return extra + [("ticks", str(self.ticks)), ("holding", str(self.holding)),
                 ("last_tick_sim_time", f"{self._last_t if self._last_t is not None else float('nan'):.4f}")]

@@ -1,0 +1,213 @@
+"""The hand's control levels as nodes (Fig. 4.6): ``pd_finger``, ``ff_fingers``, ``ct_hand``.
+
+Each node builds its level with the same builders as the in-process runner
+(:mod:`grasp_control.hand.tree`); its daughters are proxies (:mod:`grasp_control.nodes.proxies`).
+
+- ``pd_finger`` (one per finger, node name ``pd_left`` / ``pd_right``): CONTROL(finger, PD) over
+  the simulator's ``/<side>/joint_states`` → ``/<side>/effort_command``; publishes its rd() with
+  the finger's M, C, N (PD passes the dynamics up) on ``/pd_<side>/state``.
+- ``ff_fingers``: CONTROL(ATTACH(J, I, f, nil, pd_left, pd_right), feed-forward); publishes the
+  contact-point state (dynamics compensated: empty M, C, N) on ``/ff_fingers/state``.
+- ``ct_hand``: CONTROL(ATTACH(I, G, g, box, fingers), computed torque) with the fingers either
+  the ``ff_fingers`` node (fig4.6), the raw leaves (ct_top) or the two PD nodes without any
+  controller above them (pd_only: the node writes the desired trajectory with F = Ñ(q), PD plus
+  gravity). Input ``/hand/desired``, output ``/hand/state`` (the box estimate).
+"""
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+from grasp_control.hand.model import PlanarHand
+from grasp_control.hand.tree import (FINGERTIP_NAMES, HIERARCHIES, HandGains, ct_level, ff_level,
+                                     fingers_level, hand_level)
+from grasp_control.nodes.common import ConfigError, Param, run_node
+from grasp_control.nodes.level import LEVEL_PARAMS, LevelNode
+from grasp_control.nodes.proxies import JointLeafProxy, StateProxy
+from grasp_control.primitives import PD, control
+from grasp_control.primitives.state import Expected
+from sim_bridge import model_path
+
+_G = HandGains()
+MODEL = Param("model", str, "", "MJCF of the hand (empty = the bundled sim_bridge/models/planar_hand.xml); "
+              "masses and lengths are read from it")
+
+
+def _hand(node) -> PlanarHand:
+    path = node.p["model"] or str(model_path("planar_hand.xml"))
+    try:
+        return PlanarHand.from_mjcf(path)
+    except (OSError, ValueError) as exc:
+        raise ConfigError(f"parameter 'model' = {path!r}: {exc}") from None
+
+
+def _with(params, **defaults):
+    out = []
+    for p in params:
+        if p.name in defaults:
+            p = Param(p.name, p.type, defaults[p.name], p.description, p.range, p.choices, p.length)
+        out.append(p)
+    return out
+
+
+def _leaf(node, hand: PlanarHand, side: str) -> JointLeafProxy:
+    return JointLeafProxy(node, side, hand.finger_joint_names(side),
+                          M=lambda s: hand.M_finger(side, s.x), C=lambda s: hand.C_finger(side, s.x, s.xd),
+                          N=lambda s: hand.N_finger(side, s.x), qos=node.qos)
+
+
+# ----------------------------------------------------------------------------- pd_finger
+PD_PARAMS = _with(LEVEL_PARAMS, rate=_G.pd_rate, parent_rate=_G.ff_rate) + [
+    Param("side", str, Param.REQUIRED, "which finger", choices=("left", "right")),
+    MODEL,
+    Param("Kp", float, _G.pd_Kp, "joint stiffness K_p (N·m/rad) of the PD law", range=(1e-9, 1e4)),
+    Param("Kv", float, _G.pd_Kv, "joint damping K_v (N·m·s/rad) of the PD law", range=(1e-9, 1e3)),
+]
+
+
+class PdFinger(LevelNode):
+    PARAMS = PD_PARAMS
+    SUMMARY = "pd_finger: CONTROL(finger, PD) at the joint level (Fig. 4.6 leaves)"
+
+    def __init__(self):
+        super().__init__("pd_finger")
+        self.hand = _hand(self)
+        self.leaf = _leaf(self, self.hand, self.p["side"])
+        self.attach_daughters([self.leaf])
+
+    def build(self):
+        root = control(self.leaf, PD(Kp=self.p["Kp"], Kv=self.p["Kv"]), rate=self.p["rate"],
+                       name=self.get_name())
+        return root, root
+
+
+# ----------------------------------------------------------------------------- ff_fingers
+FF_PARAMS = _with(LEVEL_PARAMS, rate=_G.ff_rate, parent_rate=_G.ct_rate) + [MODEL]
+
+
+class FFFingers(LevelNode):
+    PARAMS = FF_PARAMS
+    SUMMARY = "ff_fingers: CONTROL(ATTACH(J, I, f, nil, pd_left, pd_right), feed-forward)"
+
+    def __init__(self):
+        super().__init__("ff_fingers")
+        self.hand = _hand(self)
+        self.proxies = [StateProxy(self, f"pd_{s}", self.hand.finger_joint_names(s), qos=self.qos)
+                        for s in ("left", "right")]
+        self.attach_daughters(self.proxies)
+
+    def build(self):
+        root = ff_level(fingers_level(self.hand, self.proxies), HandGains(ff_rate=self.p["rate"]),
+                        name=self.get_name())
+        return root, root
+
+
+# ----------------------------------------------------------------------------- ct_hand
+CT_PARAMS = _with(LEVEL_PARAMS, rate=_G.ct_rate, parent_rate=0.0) + [
+    Param("hierarchy", str, "fig4.6", "which fingers sit below the hand", choices=HIERARCHIES),
+    MODEL,
+    Param("Kp", "float[]", list(_G.ct_Kp), "computed-torque K_p on (x, y, θ) (1/s²)", range=(1e-9, 1e6), length=3),
+    Param("Kv", "float[]", list(_G.ct_Kv), "computed-torque K_v on (x, y, θ) (1/s)", range=(1e-9, 1e4), length=3),
+    Param("squeeze", float, _G.squeeze, "default internal force F_i (N) when /hand/desired gives none",
+          range=(0.0, 100.0)),
+    Param("cone_margin", float, _G.cone_margin, "least friction-cone margin μf_n − |f_t| (N) the "
+          "internal-force choice keeps", range=(0.0, 100.0)),
+    Param("trajectory", str, "topic", "desired box trajectory: 'topic' = from /hand/desired (remap "
+          "~/expected); or generated in this node from sim time (deterministic in lockstep)",
+          choices=("topic", "hold", "lift_rotate", "sinusoid")),
+    Param("delta", "float[]", [0.0, 0.02, 0.17453292519943295], "lift_rotate: displacement of (x, y, θ) "
+          "from the initial box estimate", length=3),
+    Param("start_time", float, 0.5, "lift_rotate: start (s, sim time)", range=(0.0, 1e6)),
+    Param("move_duration", float, 1.0, "lift_rotate: duration of the move (s)", range=(1e-3, 1e6)),
+    Param("amplitude", "float[]", [0.0, 0.0, 0.0], "sinusoid: amplitude of (x, y, θ)", length=3),
+    Param("frequency", float, 0.5, "sinusoid: frequency (Hz)", range=(0.0, 100.0)),
+]
+
+
+class CtHand(LevelNode):
+    PARAMS = CT_PARAMS
+    SUMMARY = "ct_hand: CONTROL(ATTACH(I, G, g, box, fingers), computed torque); /hand/desired in, /hand/state out"
+
+    def __init__(self):
+        super().__init__("ct_hand")
+        self.hand = _hand(self)
+        h = self.p["hierarchy"]
+        if h == "fig4.6":
+            self.proxies = [StateProxy(self, "ff_fingers", FINGERTIP_NAMES, qos=self.qos)]
+        elif h == "ct_top":
+            self.proxies = [_leaf(self, self.hand, s) for s in ("left", "right")]
+        else:
+            self.proxies = [StateProxy(self, f"pd_{s}", self.hand.finger_joint_names(s), qos=self.qos)
+                            for s in ("left", "right")]
+        self.attach_daughters(self.proxies)
+        self._desired = None
+        self.traj = None
+        # the desired trajectory this node tracks (from /hand/desired or generated), for evaluation and bags
+        from grasp_control_msgs.msg import ExpectedState
+        self.desired_pub = self.create_publisher(ExpectedState, "~/desired", self.qos)
+
+    def build(self):
+        h = self.p["hierarchy"]
+        fingers = self.proxies[0] if h == "fig4.6" else fingers_level(self.hand, self.proxies)
+        hand = hand_level(self.hand, fingers)
+        if self.p["trajectory"] != "topic":
+            from grasp_control.trajectories import make_trajectory
+            p = self.p
+            self.traj = make_trajectory(p["trajectory"], hand.rd().x, delta=p["delta"], t0=p["start_time"],
+                                        duration=p["move_duration"], amplitude=p["amplitude"],
+                                        frequency=p["frequency"])
+        if h == "pd_only":
+            return hand, hand
+        gains = HandGains(ct_Kp=self.p["Kp"], ct_Kv=self.p["Kv"], squeeze=self.p["squeeze"],
+                          cone_margin=self.p["cone_margin"])
+        root = ct_level(hand, self.hand, gains, self.p["rate"], name=self.get_name())
+        return root, root
+
+    def _on_expected(self, msg):
+        if self.p["hierarchy"] != "pd_only":
+            return super()._on_expected(msg)
+        # pd_only: keep the desired; the node writes it with F = Ñ(q) at its own ticks
+        from grasp_control.nodes.msgs import BadMessage, expected_from_msg
+        if self.root is None:
+            return
+        try:
+            self._desired = expected_from_msg(msg, self.root.names, n_internal_force=1)
+        except BadMessage as exc:
+            self.reject("expected", str(exc))
+
+    def _run(self, t):
+        if self.traj is not None and not self.holding:
+            x, xd, xdd = self.traj.sample(t)
+            e = Expected(t, x, xd, xdd, None, np.array([self.p["squeeze"]]), None, self.root.names)
+            if self.p["hierarchy"] == "pd_only":
+                self._desired = e
+            else:
+                self.root.wr(e)
+        d = self._desired if self.p["hierarchy"] == "pd_only" else getattr(self.root, "desired", None)
+        if d is not None:
+            from grasp_control.nodes.msgs import expected_to_msg
+            self.desired_pub.publish(expected_to_msg(d.at(t)))
+        if self.p["hierarchy"] == "pd_only":
+            r = self.root
+            d = self._desired.at(t) if self._desired is not None else None
+            s = r.rd()
+            Fi = d.Fi if d is not None and d.Fi is not None else np.array([self.p["squeeze"]])
+            if d is None or d.x is None:
+                x, xd, xdd = s.x, np.zeros(3), np.zeros(3)
+            else:
+                x, xd, xdd = d.x, d.xd, d.xdd
+            r.wr(Expected(t, x, xd, xdd, r.N(), Fi, None, r.names))
+        super()._run(t)
+
+
+def main_pd(argv=None):
+    sys.exit(run_node(PdFinger, "pd_finger", PdFinger.SUMMARY, PD_PARAMS, argv))
+
+
+def main_ff(argv=None):
+    sys.exit(run_node(FFFingers, "ff_fingers", FFFingers.SUMMARY, FF_PARAMS, argv))
+
+
+def main_ct(argv=None):
+    sys.exit(run_node(CtHand, "ct_hand", CtHand.SUMMARY, CT_PARAMS, argv))

@@ -1,0 +1,301 @@
+"""bringup: start a whole control tree from one ROS 2 parameters file, supervise it, summarise it.
+
+    bringup PARAMS.yaml [--duration SIM_SECONDS] [--mode lockstep|realtime] [--record BAG_DIR]
+                        [--json PATH] [--quiet]
+
+The parameters file is an ordinary ROS 2 params file (``node_name: ros__parameters: ...``) with
+one extra section, ``bringup: ros__parameters: processes: ["<executable>:<node name>", ...]``,
+listing the node processes. Each process is started as ``<executable> --ros-args -r
+__node:=<node name> --params-file PARAMS.yaml`` (exactly what ``ros2 run`` would run), plus
+``-p mode:=...`` for every node and ``-p duration:=...`` for ``sim_bridge`` when given.
+
+Supervision: a process that exits early is reported with its exit code and the tail of its
+stderr, and the whole tree is stopped (exit 1). When ``sim_bridge`` ends its duration the tree
+is stopped with SIGINT and a summary is printed: box tracking error against the simulator's
+ground truth, the smallest friction-cone margin, and the achieved rate of every level (from
+/diagnostics). Ctrl-C stops everything cleanly. ``--record BAG_DIR`` records every topic with
+``bag_record`` into a rosbag2 MCAP bag.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from collections import deque
+from pathlib import Path
+
+import yaml
+
+__all__ = ["main", "load_processes"]
+
+#: sim time (s) after which friction-cone margins count in the summary
+MARGIN_AFTER = 0.05
+
+
+def load_processes(path: Path) -> list[tuple[str, str]]:
+    """[(executable, node name)] from the ``bringup`` section, with a clear error otherwise."""
+    try:
+        data = yaml.safe_load(Path(path).read_text())
+    except FileNotFoundError:
+        raise SystemExit(f"bringup: parameters file {str(path)!r} not found")
+    except yaml.YAMLError as exc:
+        raise SystemExit(f"bringup: {path}: not valid YAML: {exc}")
+    try:
+        procs = data["bringup"]["ros__parameters"]["processes"]
+    except (KeyError, TypeError):
+        raise SystemExit(f"bringup: {path}: missing 'bringup: ros__parameters: processes: [...]'")
+    out = []
+    for i, entry in enumerate(procs):
+        if not isinstance(entry, str) or entry.count(":") != 1 or not all(entry.split(":")):
+            raise SystemExit(f"bringup: {path}: processes[{i}] = {entry!r} must be '<executable>:<node name>'")
+        exe, name = entry.split(":")
+        if name not in data:
+            raise SystemExit(f"bringup: {path}: process {name!r} has no '{name}: ros__parameters' section")
+        out.append((exe, name))
+    return out
+
+
+class Proc:
+    def __init__(self, exe, name, args, logdir: Path):
+        self.exe, self.name = exe, name
+        self.err_path = logdir / f"{name}.err"
+        self.out_path = logdir / f"{name}.out"
+        self._err = open(self.err_path, "wb")
+        self._out = open(self.out_path, "wb")
+        self.p = subprocess.Popen([exe, *args], stdout=self._out, stderr=self._err, stdin=subprocess.DEVNULL,
+                                  start_new_session=True)
+
+    def tail(self, n=15) -> str:
+        self._err.flush()
+        lines = self.err_path.read_text(errors="replace").splitlines()
+        return "\n".join("    " + l for l in lines[-n:])
+
+    def stop(self, timeout=5.0):
+        if self.p.poll() is None:
+            try:
+                os.killpg(self.p.pid, signal.SIGINT)
+                self.p.wait(timeout)
+            except subprocess.TimeoutExpired:
+                os.killpg(self.p.pid, signal.SIGKILL)
+                self.p.wait(5)
+            except ProcessLookupError:
+                pass
+        self._err.close()
+        self._out.close()
+
+
+class Summary:
+    """An rclpy observer in the bringup process: ground truth vs desired, contacts, diagnostics."""
+
+    def __init__(self):
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
+        from geometry_msgs.msg import PoseStamped
+        from grasp_control_msgs.msg import ContactArray, ExpectedState, RobotState
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        self.rclpy = rclpy
+        self.ctx = rclpy.Context()
+        rclpy.init(context=self.ctx, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+        self.node = rclpy.create_node("bringup_summary", context=self.ctx)
+        be = QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT)
+        self.poses, self.desired, self.margins, self.estimates = deque(), deque(), [], deque()
+        self.diag = {}
+        n = self.node
+        n.create_subscription(PoseStamped, "/sim/object_pose", self._pose, be)
+        n.create_subscription(ExpectedState, "/hand/desired", self._des, be)
+        n.create_subscription(ExpectedState, "/ct_hand/desired", self._des_used, be)
+        self.desired_used = deque()
+        n.create_subscription(RobotState, "/hand/state", self._est, be)
+        n.create_subscription(ContactArray, "/sim/contacts", self._contacts, be)
+        n.create_subscription(DiagnosticArray, "/diagnostics", self._diag, be)
+        self.ex = rclpy.executors.SingleThreadedExecutor(context=self.ctx)
+        self.ex.add_node(n)
+        self._stop = False
+        self.th = threading.Thread(target=self._spin, daemon=True)
+        self.th.start()
+
+    def _spin(self):
+        while not self._stop:
+            try:
+                self.ex.spin_once(timeout_sec=0.05)
+            except Exception:
+                if self._stop:
+                    return
+
+    @staticmethod
+    def _t(h):
+        return h.stamp.sec + 1e-9 * h.stamp.nanosec
+
+    def _pose(self, m):
+        q = m.pose.orientation
+        yaw = math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+        self.poses.append((self._t(m.header), m.pose.position.x, m.pose.position.y, yaw))
+
+    def _des(self, m):
+        if len(m.position) == 3:
+            self.desired.append((self._t(m.header), *m.position))
+
+    def _des_used(self, m):
+        if len(m.position) == 3:
+            self.desired_used.append((self._t(m.header), *m.position))
+
+    def _est(self, m):
+        if len(m.position) == 3:
+            self.estimates.append((self._t(m.header), *m.position))
+
+    def _contacts(self, m):
+        # after the controllers engage: in the first steps the box rests on the fingertips with no
+        # squeeze yet and slides at the cone boundary (margin 0); MARGIN_AFTER excludes that
+        if self._t(m.header) < MARGIN_AFTER:
+            return
+        for c in m.contacts:
+            if c.active and math.isfinite(c.cone_margin):
+                self.margins.append(c.cone_margin)
+
+    def _diag(self, m):
+        for s in m.status:
+            self.diag[s.name] = {kv.key: kv.value for kv in s.values} | {"_level": s.level, "_message": s.message}
+
+    def report(self) -> dict:
+        out = {}
+        ref, ref_name = self.desired_used, "desired trajectory tracked by ct_hand (/ct_hand/desired)"
+        if not ref:
+            ref, ref_name = self.desired, "/hand/desired"
+        if self.poses and ref:
+            import numpy as np
+            P = np.array(self.poses)
+            D = np.array(ref)
+            # desired at the ground-truth stamps (linear interpolation over time)
+            err = []
+            for k in range(3):
+                dk = np.interp(P[:, 0], D[:, 0], D[:, k + 1])
+                err.append(P[:, k + 1] - dk)
+            ok = (P[:, 0] >= D[0, 0]) & (P[:, 0] <= D[-1, 0])
+            ep = np.hypot(err[0], err[1])[ok]
+            ea = np.abs(err[2])[ok]
+            if ep.size:
+                out.update(reference=ref_name, position_error_max_m=float(ep.max()),
+                           position_error_rms_m=float(np.sqrt(np.mean(ep ** 2))),
+                           angle_error_max_rad=float(ea.max()), samples=int(ep.size))
+        if self.margins:
+            out["min_cone_margin_N"] = float(min(self.margins))
+        rates = {}
+        for name, kv in self.diag.items():
+            r = {k.split(".")[0]: float(v) for k, v in kv.items() if k.endswith("achieved_rate_hz")}
+            if r:
+                rates[name] = r
+            if "real_time_factor" in kv:
+                out["real_time_factor"] = float(kv["real_time_factor"])
+        out["achieved_rate_hz"] = rates
+        out["levels_status"] = {n: kv["_message"] for n, kv in self.diag.items()}
+        return out
+
+    def close(self):
+        self._stop = True
+        self.th.join(2)
+        self.node.destroy_node()
+        self.rclpy.shutdown(context=self.ctx)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="bringup", description=__doc__.split("\n\n")[0])
+    ap.add_argument("params", type=Path, help="ROS 2 parameters file with a 'bringup' section")
+    ap.add_argument("--duration", type=float, default=None, help="sim seconds to run (passed to sim_bridge)")
+    ap.add_argument("--mode", choices=("lockstep", "realtime"), default=None, help="time mode of every node")
+    ap.add_argument("--record", type=Path, default=None, help="record every topic into this rosbag2 MCAP bag")
+    ap.add_argument("--json", type=Path, default=None, help="write the summary as JSON here")
+    ap.add_argument("--log-dir", type=Path, default=None, help="where node stdout/stderr go (default: a temp dir)")
+    ap.add_argument("--quiet", action="store_true", help="no progress output")
+    a = ap.parse_args(argv)
+    if a.duration is not None and not (a.duration > 0 and math.isfinite(a.duration)):
+        ap.error(f"--duration must be > 0, got {a.duration}")
+    procs_spec = load_processes(a.params)
+    logdir = a.log_dir or Path(tempfile.mkdtemp(prefix="bringup_"))
+    logdir.mkdir(parents=True, exist_ok=True)
+    summary = Summary()
+    procs: list[Proc] = []
+    interrupted = {"flag": False}
+
+    def on_sigint(signum, frame):
+        interrupted["flag"] = True
+    signal.signal(signal.SIGINT, on_sigint)
+    signal.signal(signal.SIGTERM, on_sigint)
+    rc = 0
+    t0 = time.monotonic()
+    try:
+        if a.record is not None:
+            procs.append(Proc("bag_record", "bag_record", ["-o", str(a.record), "--all"], logdir))
+            time.sleep(1.0)
+        for exe, name in procs_spec:
+            args = ["--ros-args", "-r", f"__node:={name}", "--params-file", str(a.params)]
+            if a.mode:
+                args += ["-p", f"mode:={a.mode}"]
+            if a.duration is not None and name == "sim_bridge":
+                args += ["-p", f"duration:={a.duration}"]
+            procs.append(Proc(exe, name, args, logdir))
+        if not a.quiet:
+            print(f"bringup: started {', '.join(n for _, n in procs_spec)} (logs in {logdir})", file=sys.stderr)
+        sim = next((p for p in procs if p.name == "sim_bridge"), None)
+        last = 0.0
+        while not interrupted["flag"]:
+            time.sleep(0.1)
+            dead = [p for p in procs if p.p.poll() is not None]
+            if sim is not None and sim in dead and sim.p.returncode == 0:
+                break          # the simulation ended its duration
+            bad = [p for p in dead if p is not sim or p.p.returncode != 0]
+            if bad:
+                for p in bad:
+                    print(f"bringup: node {p.name} ({p.exe}) exited with code {p.p.returncode}; stderr tail:\n{p.tail()}",
+                          file=sys.stderr)
+                rc = 1
+                break
+            if not a.quiet and time.monotonic() - last > 2.0 and summary.poses:
+                last = time.monotonic()
+                print(f"\rbringup: sim t = {summary.poses[-1][0]:7.2f} s, wall {time.monotonic() - t0:6.1f} s",
+                      end="", file=sys.stderr, flush=True)
+    finally:
+        for p in reversed(procs):
+            p.stop()
+        if not a.quiet:
+            print(file=sys.stderr)
+        rep = summary.report()
+        summary.close()
+    rep["wall_time_s"] = time.monotonic() - t0
+    rep["exit"] = "interrupted" if interrupted["flag"] else ("failed" if rc else "completed")
+    if a.json:
+        a.json.write_text(json.dumps(rep, indent=2) + "\n")
+    print(_format(rep))
+    return rc
+
+
+def _format(rep: dict) -> str:
+    L = ["bringup summary:"]
+    if "position_error_max_m" in rep:
+        L.append(f"  box tracking error vs ground truth ({rep['reference']}): max {1e3 * rep['position_error_max_m']:.2f} mm, "
+                 f"rms {1e3 * rep['position_error_rms_m']:.2f} mm, angle max {math.degrees(rep['angle_error_max_rad']):.2f} deg "
+                 f"({rep['samples']} samples)")
+    if "min_cone_margin_N" in rep:
+        L.append(f"  smallest friction-cone margin (t > {MARGIN_AFTER} s): {rep['min_cone_margin_N']:.3f} N")
+    if "real_time_factor" in rep:
+        L.append(f"  real-time factor: {rep['real_time_factor']:.2f}")
+    for n, r in sorted(rep.get("achieved_rate_hz", {}).items()):
+        L.append(f"  {n}: " + ", ".join(f"{k} {v:.1f} Hz" for k, v in r.items()))
+    for n, msg in sorted(rep.get("levels_status", {}).items()):
+        L.append(f"  status {n}: {msg}")
+    L.append(f"  wall time {rep['wall_time_s']:.1f} s, {rep['exit']}")
+    return "\n".join(L)
+
+
+def entry():
+    sys.exit(main())
+
+
+if __name__ == "__main__":
+    entry()

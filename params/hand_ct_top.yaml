@@ -1,0 +1,24 @@
+# Centralized computed torque at the hand level, no lower controllers: ct_hand reads the
+# simulator's joint states and writes joint efforts itself, at the sim rate.
+bringup:
+  ros__parameters:
+    processes: ["sim_bridge:sim_bridge", "ct_hand:ct_hand"]
+sim_bridge:
+  ros__parameters:
+    scenario: hand
+    mode: lockstep
+    duration: 10.0
+ct_hand:
+  ros__parameters:
+    hierarchy: ct_top
+    mode: lockstep
+    rate: 1000.0
+    parent_rate: 0.0
+    state_topic: /hand/state
+    expected_topic: /hand/desired
+    Kp: [400.0, 400.0, 400.0]
+    Kv: [40.0, 40.0, 40.0]
+    squeeze: 1.5
+    cone_margin: 0.2
+    trajectory: lift_rotate
+    delta: [0.0, 0.02, 0.17453292519943295]

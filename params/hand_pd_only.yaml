@@ -1,0 +1,34 @@
+# PD at the joints only (PD plus gravity, Table 3.1 row "PD"): ct_hand runs no controller; it
+# maps the desired box trajectory through the grasp and finger ATTACHes (inverse kinematics and
+# the static force Ñ(q)) to the PD nodes' expected joint trajectories.
+bringup:
+  ros__parameters:
+    processes: ["sim_bridge:sim_bridge", "pd_finger:pd_left", "pd_finger:pd_right", "ct_hand:ct_hand"]
+sim_bridge:
+  ros__parameters:
+    scenario: hand
+    mode: lockstep
+    duration: 10.0
+pd_left:
+  ros__parameters:
+    side: left
+    mode: lockstep
+    rate: 1000.0
+    parent_rate: 100.0
+pd_right:
+  ros__parameters:
+    side: right
+    mode: lockstep
+    rate: 1000.0
+    parent_rate: 100.0
+ct_hand:
+  ros__parameters:
+    hierarchy: pd_only
+    mode: lockstep
+    rate: 100.0
+    parent_rate: 0.0
+    state_topic: /hand/state
+    expected_topic: /hand/desired
+    squeeze: 1.5
+    trajectory: lift_rotate
+    delta: [0.0, 0.02, 0.17453292519943295]
