@@ -1,0 +1,502 @@
+"""sim_bridge: the MuJoCo plant as the hardware under the leaf DEFINE robots (ROS 2 node).
+
+Thin rclpy adapter around :class:`sim_bridge.plant.Plant` (the physics stays there).  Topics
+and the lockstep protocol are those of docs/ARCHITECTURE.md, "The node network":
+
+- ``/<leaf>/joint_states`` (sensor_msgs/JointState, out): MJCF joint names, q, v, applied
+  torque; ``header.stamp`` = sim time t_k.  Reliable depth 10 in lockstep, best effort depth 1
+  in realtime.
+- ``/<leaf>/effort_command`` (sensor_msgs/JointState, in): the group's joint names in MJCF
+  order and one finite effort each; in lockstep ``header.stamp`` must be the t_k of the state
+  it answers.  Malformed messages are rejected (counted on /diagnostics), the previous torque
+  is kept.
+- ``/sim/object_pose`` / ``/sim/tool_pose`` (geometry_msgs/PoseStamped) and ``/sim/contacts``
+  (grasp_control_msgs/ContactArray) at ``contacts_rate`` Hz of sim time: ground truth.
+- ``/sim/object_wrench`` (geometry_msgs/WrenchStamped, in): (f_x, f_y, tau_z) on the object
+  until the next message (a zero wrench clears it).
+- ``/clock`` (rosgraph_msgs/Clock) at ``clock_rate`` Hz of sim time, best effort keep_last 1.
+
+Modes.  ``lockstep``: publish the states at t_k, step when efforts stamped t_k of every leaf
+have arrived (driven from the effort callbacks, so the executor is never blocked), or after
+``lockstep_timeout`` wall seconds with the previous efforts (WARN).  ``realtime``: a daemon
+thread steps on absolute wall-clock deadlines k*dt with the latest efforts.
+"""
+from __future__ import annotations
+
+import math
+import sys
+import threading
+import time
+
+import numpy as np
+import rclpy
+from geometry_msgs.msg import PoseStamped, WrenchStamped
+from rclpy.clock import Clock, ClockType
+from rclpy.qos import QoSProfile
+from rosgraph_msgs.msg import Clock as ClockMsg
+from scipy.spatial.transform import Rotation
+from sensor_msgs.msg import JointState
+
+from grasp_control.nodes.common import (BEST_EFFORT_1, OK, RELIABLE_10, WARN, ConfigError, GraspNode, Param,
+                                        run_node)
+from grasp_control.nodes.msgs import BadMessage, _arr, _names
+from grasp_control.timing import RunningStats
+from grasp_control_msgs.msg import Contact, ContactArray
+from sim_bridge import model_path
+from sim_bridge.plant import Plant
+
+__all__ = ["SimBridge", "PARAMS", "SCENARIOS", "main"]
+
+# scenario -> (bundled model, default keyframe)
+SCENARIOS = {"hand": ("planar_hand.xml", "grasp"), "scara": ("scara_wall.xml", "home")}
+
+PARAMS = [
+    Param("scenario", str, "hand", "which bundled system: the planar two-fingered hand (Fig. 4.5) or "
+          "the SCARA arm against a wall", choices=tuple(SCENARIOS)),
+    Param("model", str, "", "MJCF file; empty = the scenario's bundled model"),
+    Param("keyframe", str, "", "MJCF keyframe to start from; empty = the scenario's default "
+          "(hand: grasp, scara: home); 'qpos0' = the model's reference configuration"),
+    Param("mode", str, "lockstep", "lockstep: step when the efforts stamped t_k of every leaf arrived; "
+          "realtime: step on the wall clock with the latest efforts", choices=("lockstep", "realtime")),
+    Param("duration", float, 0.0, "sim seconds to run, then print a summary and exit 0; 0 = until stopped",
+          range=(0.0, 1e9)),
+    Param("lockstep_timeout", float, 1.0, "lockstep: wall seconds to wait for the efforts of a step before "
+          "stepping with the previous efforts (reported as WARN)", range=(1e-3, 3600.0)),
+    Param("clock_rate", float, 100.0, "/clock rate (Hz of sim time; above 1/dt = every step)",
+          range=(0.1, 1e6)),
+    Param("state_decimation", int, 1, "publish joint states (and, in lockstep, wait for efforts) every N "
+          "steps; efforts are held in between", range=(1, 100000)),
+    Param("contacts_rate", float, 250.0, "rate of /sim/contacts and /sim/object_pose or /sim/tool_pose "
+          "(Hz of sim time; above 1/dt = every step)", range=(0.1, 1e6)),
+    Param("disturbance", "float[]", [], "object disturbance [t_start (s), duration (s), f_x (N), f_y (N), "
+          "tau_z (N m)] in the world frame; empty = none"),
+    Param("start_delay", float, 1.0, "wall seconds to wait before the first step; in lockstep also wait "
+          "until every /<leaf>/effort_command has a publisher and every /<leaf>/joint_states a "
+          "subscriber", range=(0.0, 600.0)),
+]
+SUMMARY = __doc__.strip().splitlines()[0]
+
+CLOCK_QOS = QoSProfile(depth=1, reliability=BEST_EFFORT_1.reliability, history=BEST_EFFORT_1.history)
+
+
+def _set_stamp(stamp, ns: int) -> None:
+    stamp.sec, stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
+
+
+def _every(rate: float, dt: float) -> int:
+    """Steps between publications at ``rate`` Hz of sim time (at least every step)."""
+    return max(1, int(round(1.0 / (rate * dt))))
+
+
+class SimBridge(GraspNode):
+    """The bridge node; see the module docstring for topics and modes."""
+
+    PARAMS = PARAMS
+    SUMMARY = SUMMARY
+
+    def __init__(self):
+        super().__init__("sim_bridge")
+        p = self.p
+        self.scenario, self.mode = p["scenario"], p["mode"]
+        bundled, default_key = SCENARIOS[self.scenario]
+        if p["model"]:
+            path = p["model"]
+        else:
+            path = str(model_path(bundled))
+        key = p["keyframe"] or default_key
+        try:
+            self.plant = Plant(path, None if key == "qpos0" else key)
+        except ValueError as exc:
+            which = "keyframe" if "keyframe" in str(exc) else "model"
+            raise ConfigError(f"parameter '{which}': {exc}") from None
+        plant = self.plant
+        self.groups = plant.groups()
+        if not self.groups:
+            raise ConfigError(f"parameter 'model': {path} declares no joint groups (leaf robots)")
+        self.dt = plant.dt
+        self.dt_ns = int(round(self.dt * 1e9))
+        self.t0_ns = int(round(plant.time * 1e9))
+        self.has_object = self._probe(plant.object_pose)
+        self.has_tool = self._probe(plant.tool_pose)
+        if self.scenario == "hand" and not self.has_object:
+            raise ConfigError(f"parameter 'model': scenario 'hand' needs an object (<custom><text name='object'>) "
+                              f"in {path}")
+        if self.scenario == "scara" and not self.has_tool:
+            raise ConfigError(f"parameter 'model': scenario 'scara' needs a tool site (<custom><text name='tool'>) "
+                              f"in {path}")
+        dist = p["disturbance"]
+        self._dist_step = None
+        if dist:
+            if len(dist) != 5:
+                raise ConfigError(f"parameter 'disturbance' must be empty or [t_start, duration, f_x, f_y, tau_z], "
+                                  f"got {len(dist)} values")
+            if dist[0] < 0.0 or dist[1] <= 0.0:
+                raise ConfigError(f"parameter 'disturbance' needs t_start >= 0 and duration > 0, got {dist[:2]}")
+            if not self.has_object:
+                raise ConfigError("parameter 'disturbance': the model has no object to push")
+            self._dist_step = int(round(dist[0] / self.dt))
+        self.duration_steps = int(round(p["duration"] / self.dt)) if p["duration"] > 0 else None
+        self.clock_every = _every(p["clock_rate"], self.dt)
+        self.contacts_every = _every(p["contacts_rate"], self.dt)
+        self.decimation = p["state_decimation"]
+
+        lockstep = self.mode == "lockstep"
+        state_qos = RELIABLE_10 if lockstep else BEST_EFFORT_1
+        effort_qos = RELIABLE_10 if lockstep else BEST_EFFORT_1
+        self._names = {g: list(j) for g, j in self.groups.items()}
+        self._tau = {g: np.zeros(len(j)) for g, j in self.groups.items()}
+        self._state_pub = {}
+        self._effort_topic = {}
+        for g in self.groups:
+            self._state_pub[g] = self.create_publisher(JointState, f"/{g}/joint_states", state_qos)
+            topic = f"/{g}/effort_command"
+            self._effort_topic[g] = topic
+            self.create_subscription(JointState, topic, lambda m, g=g: self._on_effort(g, m), effort_qos)
+        self._clock_pub = self.create_publisher(ClockMsg, "/clock", CLOCK_QOS)
+        self._contacts_pub = self.create_publisher(ContactArray, "/sim/contacts", 10)
+        self._object_pub = self.create_publisher(PoseStamped, "/sim/object_pose", 10) if self.has_object else None
+        self._tool_pub = self.create_publisher(PoseStamped, "/sim/tool_pose", 10) if self.has_tool else None
+        self.create_subscription(WrenchStamped, "/sim/object_wrench", self._on_wrench, RELIABLE_10)
+        self._wrench_cmd = None          # (fx, fy, tz) to apply before the next step
+
+        # bookkeeping (ints/floats written by one thread, read by /diagnostics)
+        self.k = 0                       # steps taken; sim time t_k = t0 + k dt
+        self._started = False
+        self._done = False
+        self._wall_start = None
+        self._wall_end = None
+        self._win_wall, self._win_k = time.perf_counter(), 0
+        self.lockstep_waits = 0
+        self.lockstep_timeouts = 0
+        self._win_timeouts = 0
+        self.stale_efforts = 0
+        self.wait_stats = RunningStats()
+        self.deadline_lateness = RunningStats()
+        self.overruns = 0
+        self._created = time.perf_counter()
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+
+        if lockstep:
+            self._waiting = False        # a state t_k is out and its efforts are awaited
+            self._reply: dict[str, np.ndarray] = {}
+            self._t_pub = 0.0
+            self._key = self.t0_ns
+            period = min(0.05, p["lockstep_timeout"] / 5.0)
+            self._ls_timer = self.create_timer(period, self._lockstep_tick, clock=self._steady)
+            self.set_status(OK, "waiting for controllers")
+        else:
+            self.stats = self.loop("step", self.dt)
+            self._stop = threading.Event()
+            self._finish_gc = self.create_guard_condition(self._finish)
+            self._thread = threading.Thread(target=self._realtime_loop, name="sim_bridge_realtime", daemon=True)
+            self._thread.start()
+            self.set_status(OK, "starting")
+
+    @staticmethod
+    def _probe(fn) -> bool:
+        try:
+            fn()
+            return True
+        except ValueError:
+            return False
+
+    # ------------------------------------------------------------------ inputs
+    def _parse_effort(self, group: str, msg: JointState) -> np.ndarray:
+        names = self._names[group]
+        _names(msg.name, names, "name")
+        if len(msg.effort) == 0:
+            raise BadMessage(f"field 'effort' is empty, expected {len(names)} values")
+        return _arr(msg.effort, len(names), "effort")
+
+    def _on_effort(self, group: str, msg: JointState) -> None:
+        topic = self._effort_topic[group]
+        try:
+            tau = self._parse_effort(group, msg)
+        except BadMessage as exc:
+            self.reject(topic, str(exc))
+            return
+        if self.mode == "realtime":
+            self._tau[group] = tau       # picked up by the stepping thread
+            return
+        key = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        if self._waiting and key == self._key:
+            self._reply[group] = tau
+            if len(self._reply) == len(self.groups):
+                self._lockstep_advance(timed_out=False)
+        elif self._started and key > self._key:
+            self.reject(topic, f"stamp {key * 1e-9:.9f} s answers no published state (pending t_k = "
+                               f"{self._key * 1e-9:.9f} s)")
+        else:                            # before the start, or an answer to an earlier t_k (after a timeout)
+            self.stale_efforts += 1
+
+    def _on_wrench(self, msg: WrenchStamped) -> None:
+        topic = "/sim/object_wrench"
+        if not self.has_object:
+            self.reject(topic, "the model has no object")
+            return
+        w = (msg.wrench.force.x, msg.wrench.force.y, msg.wrench.torque.z)
+        if not all(math.isfinite(v) for v in w):
+            self.reject(topic, f"wrench (f_x, f_y, tau_z) = {w} is not finite")
+            return
+        self._wrench_cmd = w
+
+    # ----------------------------------------------------------------- stepping
+    def _stamp_ns(self) -> int:
+        return self.t0_ns + self.k * self.dt_ns
+
+    def _step_once(self) -> None:
+        """Apply the held torques and pending wrench, advance one dt, publish what is due."""
+        plant = self.plant
+        for g, tau in self._tau.items():
+            plant.set_torque(g, tau)
+        w, self._wrench_cmd = self._wrench_cmd, None
+        if w is not None:
+            if w == (0.0, 0.0, 0.0):
+                plant.clear_object_wrench()
+            else:
+                plant.set_object_wrench(w[:2], w[2])
+        if self._dist_step is not None and self.k == self._dist_step:
+            d = self.p["disturbance"]
+            plant.apply_object_wrench(d[2:4], d[4], d[1])
+        plant.step()
+        self.k += 1
+        self._publish_periodic()
+
+    def _publish_periodic(self) -> None:
+        ns = None
+        if self.k % self.clock_every == 0:
+            ns = self._stamp_ns()
+            c = ClockMsg()
+            _set_stamp(c.clock, ns)
+            self._clock_pub.publish(c)
+        if self.k % self.contacts_every == 0:
+            ns = self._stamp_ns() if ns is None else ns
+            self._publish_ground_truth(ns)
+
+    def _publish_states(self) -> None:
+        ns = self._stamp_ns()
+        plant = self.plant
+        for g, pub in self._state_pub.items():
+            q, v = plant.joint_state(g)
+            m = JointState()
+            _set_stamp(m.header.stamp, ns)
+            m.name = self._names[g]
+            m.position, m.velocity, m.effort = q.tolist(), v.tolist(), plant.applied_torque(g).tolist()
+            pub.publish(m)
+
+    def _publish_ground_truth(self, ns: int) -> None:
+        plant = self.plant
+        if self._object_pub is not None:
+            x, y, th = plant.object_pose()
+            m = PoseStamped()
+            _set_stamp(m.header.stamp, ns)
+            m.header.frame_id = "world"
+            m.pose.position.x, m.pose.position.y = float(x), float(y)
+            m.pose.orientation.z, m.pose.orientation.w = math.sin(0.5 * th), math.cos(0.5 * th)
+            self._object_pub.publish(m)
+        if self._tool_pub is not None:
+            pos, R = plant.tool_pose()
+            m = PoseStamped()
+            _set_stamp(m.header.stamp, ns)
+            m.header.frame_id = "world"
+            m.pose.position.x, m.pose.position.y, m.pose.position.z = (float(v) for v in pos)
+            qx, qy, qz, qw = Rotation.from_matrix(R).as_quat()
+            m.pose.orientation.x, m.pose.orientation.y = float(qx), float(qy)
+            m.pose.orientation.z, m.pose.orientation.w = float(qz), float(qw)
+            self._tool_pub.publish(m)
+        arr = ContactArray()
+        _set_stamp(arr.header.stamp, ns)
+        arr.header.frame_id = "world"
+        nan = math.nan
+        for c in plant.contacts():
+            cm = Contact(name=c.name, active=bool(c.active), friction_coefficient=float(c.mu))
+            cm.position.x, cm.position.y, cm.position.z = (float(v) for v in c.position)
+            cm.normal.x, cm.normal.y, cm.normal.z = (float(v) for v in c.normal)
+            if c.active:
+                cm.normal_force, cm.tangent_force, cm.cone_margin = float(c.f_n), float(c.f_t), float(c.margin)
+            else:
+                cm.normal_force = cm.tangent_force = cm.cone_margin = nan
+            arr.contacts.append(cm)
+        self._contacts_pub.publish(arr)
+
+    def _publish_initial(self) -> None:
+        ns = self._stamp_ns()
+        c = ClockMsg()
+        _set_stamp(c.clock, ns)
+        self._clock_pub.publish(c)
+        self._publish_ground_truth(ns)
+        self._publish_states()
+
+    def _end_reached(self) -> bool:
+        return self.duration_steps is not None and self.k >= self.duration_steps
+
+    # ----------------------------------------------------------------- lockstep
+    def _ready(self) -> bool:
+        missing = [t for t in self._effort_topic.values() if self.count_publishers(t) == 0]
+        missing += [f"/{g}/joint_states (no subscriber)" for g, pub in self._state_pub.items()
+                    if pub.get_subscription_count() == 0]
+        if missing:
+            self.set_status(OK, "waiting for controllers: " + ", ".join(missing))
+        return not missing
+
+    def _lockstep_tick(self) -> None:
+        """Wall-clock timer: start when the controllers are connected; enforce the timeout."""
+        if self._done:
+            return
+        now = time.perf_counter()
+        if not self._started:
+            if now - self._created >= self.p["start_delay"] and self._ready():
+                self._started = True
+                self._wall_start = now
+                self._win_wall, self._win_k = now, 0
+                self.set_status(OK, "lockstep: stepping")
+                self._publish_initial()
+                self._key, self._waiting, self._t_pub = self._stamp_ns(), True, time.perf_counter()
+            return
+        if self._waiting and now - self._t_pub > self.p["lockstep_timeout"]:
+            self._lockstep_advance(timed_out=True)
+
+    def _lockstep_advance(self, timed_out: bool) -> None:
+        now = time.perf_counter()
+        self.lockstep_waits += 1
+        self.wait_stats.add(now - self._t_pub)
+        if timed_out:
+            missing = [g for g in self.groups if g not in self._reply]
+            self.lockstep_timeouts += 1
+            self._win_timeouts += 1
+            self.set_status(WARN, f"lockstep timeout at t = {self._key * 1e-9:.6f} s: no effort from "
+                                  f"{missing} within {self.p['lockstep_timeout']} s; stepped with the previous efforts")
+        for g, tau in self._reply.items():
+            self._tau[g] = tau
+        self._reply = {}
+        self._waiting = False
+        for _ in range(self.decimation):
+            self._step_once()
+            if self._end_reached():
+                self._finish()
+                return
+        self._publish_states()
+        self._key, self._waiting, self._t_pub = self._stamp_ns(), True, time.perf_counter()
+
+    # ----------------------------------------------------------------- realtime
+    def _realtime_loop(self) -> None:
+        """Absolute deadlines t_wall(k) = start + k dt (no drift; catches up after a late step,
+        re-synchronises after falling behind by more than 50 steps)."""
+        stop = self._stop
+        if stop.wait(self.p["start_delay"]):
+            return
+        try:
+            self._started = True
+            start = time.perf_counter()
+            self._wall_start = start
+            self._win_wall, self._win_k = start, 0
+            self._publish_initial()
+            self.set_status(OK, "realtime: stepping")
+            dt = self.dt
+            base, k0 = start, 0
+            while not stop.is_set() and self.context.ok():
+                deadline = base + (self.k + 1 - k0) * dt
+                now = time.perf_counter()
+                if deadline > now:
+                    time.sleep(deadline - now)
+                w0 = time.perf_counter()
+                late = w0 - deadline
+                self.deadline_lateness.add(max(0.0, late))
+                if late > 50 * dt:       # hopelessly behind (machine stalled): restart the schedule
+                    self.overruns += 1
+                    base, k0 = w0, self.k + 1
+                self._step_once()
+                if self.k % self.decimation == 0:
+                    self._publish_states()
+                self.stats.tick(w0, time.perf_counter())
+                if self._end_reached():
+                    self._wall_end = time.perf_counter()
+                    self._finish_gc.trigger()    # finish in the executor thread
+                    return
+        except Exception:
+            if stop.is_set() or not self.context.ok():
+                return                   # shutting down under us: not an error
+            import traceback
+            self.get_logger().error(f"realtime loop died:\n{traceback.format_exc()}")
+            self.set_status(2, "realtime loop died (see log)")
+
+    # ---------------------------------------------------------- end and report
+    def _rates(self) -> tuple[float, float, float]:
+        """(wall s since the first step, steps per wall second, real-time factor)."""
+        if self._wall_start is None:
+            return 0.0, 0.0, 0.0
+        end = self._wall_end if self._wall_end is not None else time.perf_counter()
+        wall = max(end - self._wall_start, 1e-9)
+        sps = self.k / wall
+        return wall, sps, sps * self.dt
+
+    def summary_line(self) -> str:
+        wall, sps, rtf = self._rates()
+        parts = [f"mode={self.mode}", f"scenario={self.scenario}", f"sim_time={self.k * self.dt:.6f}s",
+                 f"steps={self.k}", f"wall={wall:.3f}s", f"steps_per_s={sps:.1f}", f"real_time_factor={rtf:.3f}",
+                 f"rejected={sum(self.rejected.values())}"]
+        if self.mode == "lockstep":
+            parts += [f"lockstep_timeouts={self.lockstep_timeouts}", f"stale_efforts={self.stale_efforts}",
+                      f"wait_mean_ms={1e3 * self.wait_stats.mean:.3f}"]
+        else:
+            parts += [f"achieved_rate_hz={self.stats.rate:.1f}",
+                      f"lateness_mean_us={1e6 * self.deadline_lateness.mean:.1f}",
+                      f"lateness_max_us={1e6 * (self.deadline_lateness.max if self.deadline_lateness.n else 0):.1f}",
+                      f"overruns={self.overruns}"]
+        return "sim_bridge: done: " + " ".join(parts)
+
+    def _finish(self) -> None:
+        if self._done:
+            return
+        self._done = True
+        if self._wall_end is None:
+            self._wall_end = time.perf_counter()
+        print(self.summary_line(), flush=True)
+        rclpy.try_shutdown(context=self.context)   # ends the executor's spin: exit code 0
+
+    def extra_diagnostics(self) -> list[tuple[str, str]]:
+        now = time.perf_counter()
+        k = self.k
+        win_wall = max(now - self._win_wall, 1e-9)
+        win_sps = (k - self._win_k) / win_wall if self._started else 0.0
+        self._win_wall, self._win_k = now, k
+        _, sps, rtf = self._rates()
+        vals = [("mode", self.mode), ("sim_time", f"{k * self.dt:.6f}"), ("steps", str(k)),
+                ("steps_per_s", f"{win_sps:.6g}"), ("real_time_factor", f"{win_sps * self.dt:.6g}"),
+                ("steps_per_s_total", f"{sps:.6g}"), ("real_time_factor_total", f"{rtf:.6g}")]
+        if self.mode == "lockstep":
+            ws = self.wait_stats
+            vals += [("lockstep_waits", str(self.lockstep_waits)), ("lockstep_timeouts", str(self.lockstep_timeouts)),
+                     ("stale_efforts", str(self.stale_efforts)),
+                     ("lockstep_wait_mean_ms", f"{1e3 * ws.mean:.6g}"),
+                     ("lockstep_wait_max_ms", f"{1e3 * (ws.max if ws.n else 0.0):.6g}")]
+        else:
+            dl = self.deadline_lateness
+            vals += [("deadline_lateness_mean_us", f"{1e6 * dl.mean:.6g}"),
+                     ("deadline_lateness_max_us", f"{1e6 * (dl.max if dl.n else 0.0):.6g}"),
+                     ("overruns", str(self.overruns))]
+            dl.reset()
+        return vals
+
+    def _publish_diagnostics(self) -> None:
+        # a lockstep timeout stays WARN for the report window in which it happened
+        if self.mode == "lockstep" and self._started and not self._done:
+            if self._win_timeouts == 0 and self._status_level == WARN:
+                self.set_status(OK, "lockstep: stepping")
+            self._win_timeouts = 0
+        super()._publish_diagnostics()
+
+    def destroy_node(self):
+        if self.mode == "realtime":
+            self._stop.set()
+            if self._thread.is_alive() and threading.current_thread() is not self._thread:
+                self._thread.join(1.0)
+        return super().destroy_node()
+
+
+def main(argv=None):
+    sys.exit(run_node(SimBridge, "sim_bridge", SUMMARY, PARAMS, argv))
+
+
+if __name__ == "__main__":
+    main()
