@@ -2,7 +2,7 @@
 # simulator's joint states and writes joint efforts itself, at the sim rate.
 bringup:
   ros__parameters:
-    processes: ["sim_bridge:sim_bridge", "ct_hand:ct_hand"]
+    processes: ["ct_hand:ct_hand", "sim_bridge:sim_bridge"]
 sim_bridge:
   ros__parameters:
     scenario: hand

@@ -6,8 +6,8 @@
 # Start it with:  bringup params/hand_fig4_6.yaml [--duration 10] [--mode lockstep|realtime]
 bringup:
   ros__parameters:
-    processes: ["sim_bridge:sim_bridge", "pd_finger:pd_left", "pd_finger:pd_right",
-                "ff_fingers:ff_fingers", "ct_hand:ct_hand"]
+    processes: ["pd_finger:pd_left", "pd_finger:pd_right",
+                "ff_fingers:ff_fingers", "ct_hand:ct_hand", "sim_bridge:sim_bridge"]
 sim_bridge:
   ros__parameters:
     scenario: hand

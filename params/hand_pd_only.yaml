@@ -3,7 +3,7 @@
 # the static force Ñ(q)) to the PD nodes' expected joint trajectories.
 bringup:
   ros__parameters:
-    processes: ["sim_bridge:sim_bridge", "pd_finger:pd_left", "pd_finger:pd_right", "ct_hand:ct_hand"]
+    processes: ["pd_finger:pd_left", "pd_finger:pd_right", "ct_hand:ct_hand", "sim_bridge:sim_bridge"]
 sim_bridge:
   ros__parameters:
     scenario: hand

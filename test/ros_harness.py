@@ -26,7 +26,7 @@ REPO = Path(__file__).resolve().parents[1]
 
 DOMAIN_ID = int(os.environ.get("GRASP_TEST_DOMAIN_ID", 1 + os.getpid() % 100))
 ROS_ENV = {"ROS_DOMAIN_ID": str(DOMAIN_ID), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
-           "ROS_LOCALHOST_ONLY": "1", "PYTHONUNBUFFERED": "1", "RCUTILS_COLORIZED_OUTPUT": "0"}
+           "PYTHONUNBUFFERED": "1", "RCUTILS_COLORIZED_OUTPUT": "0"}
 os.environ.update(ROS_ENV)   # before rclpy is initialised in this process
 
 _ALL: list["NodeProcess"] = []

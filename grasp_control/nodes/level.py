@@ -156,7 +156,11 @@ class LevelNode(GraspNode):
     def _check_parent(self) -> None:
         timeout = self.p["parent_timeout"]
         now = time.monotonic()
-        waiting = self._pending_t is not None and now - self._pending_since > timeout
+        # a parent that never spoke has not "gone silent": at start-up a lockstep level waits for it
+        waiting = (self._pending_t is not None and self.parent_wall is not None
+                   and now - max(self._pending_since, self.parent_wall) > timeout)
+        if self._pending_t is not None and self.parent_wall is None and now - self._pending_since > timeout:
+            self.set_status(WARN, "waiting for the parent's first expected state")
         silent = (not self.lockstep and self.p["parent_rate"] > 0 and self.parent_wall is not None
                   and now - self.parent_wall > timeout)
         if (waiting or silent) and not self.holding:

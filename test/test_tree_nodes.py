@@ -1,0 +1,202 @@
+"""Topic-level integration tests of the distributed hand tree (issue 5): real node processes
+(sim_bridge, pd_finger ×2, ff_fingers, ct_hand, desired_trajectory) started from the params
+files, observed over DDS."""
+import math
+import signal
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseStamped
+from grasp_control_msgs.msg import ExpectedState, RobotState
+from sensor_msgs.msg import JointState
+
+import ros_harness
+
+pytestmark = pytest.mark.integration
+PARAMS = ros_harness.REPO / "params"
+FIG46 = [("pd_finger", "pd_left"), ("pd_finger", "pd_right"), ("ff_fingers", "ff_fingers"),
+         ("ct_hand", "ct_hand"), ("sim_bridge", "sim_bridge")]      # the simulator last, as bringup
+
+
+def start_tree(nodes, params_file, procs=FIG46, overrides=None):
+    """Start the processes of a params file as bringup does (``-r __node:=name``)."""
+    out = {}
+    for exe, name in procs:
+        extra = dict((overrides or {}).get(name, {}))
+        out[name] = nodes(exe, "--ros-args", "-r", f"__node:={name}", "--params-file", str(params_file),
+                          *sum((["-p", f"{k}:={ros_harness._yaml_value(v)}"] for k, v in extra.items()), []),
+                          name=name)
+    return out
+
+
+def yaw(m):
+    q = m.pose.orientation
+    return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+
+
+def stamp(m):
+    return m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
+
+
+def poses(observer):
+    return [(stamp(m), m.pose.position.x, m.pose.position.y, yaw(m)) for m in observer.messages("/sim/object_pose")]
+
+
+def wait_sim_time(observer, t, procs, timeout):
+    observer.wait_for(lambda: observer.messages("/sim/object_pose") and stamp(observer.messages("/sim/object_pose")[-1]) >= t,
+                      timeout, f"sim time {t} s", procs.values())
+
+
+def test_fig46_tree_holds_then_tracks_lift_rotate_sent_on_hand_desired(nodes, observer):
+    observer.subscribe("/sim/object_pose", PoseStamped)
+    observer.subscribe("/ct_hand/desired", ExpectedState)
+    procs = start_tree(nodes, PARAMS / "hand_fig4_6.yaml",
+                       overrides={"sim_bridge": {"duration": 7.5}, "ct_hand": {"trajectory": "topic"}})
+    procs["desired_trajectory"] = nodes(
+        "desired_trajectory", params={"kind": "lift_rotate", "initial_position": [0.0, 0.12, 0.0],
+                                      "delta": [0.0, 0.02, 0.17453292519943295], "start_time": 5.0,
+                                      "duration": 1.0, "rate": 100.0, "internal_force": [1.5],
+                                      "use_sim_time": True},
+        remap={"desired": "/hand/desired"}, name="desired_trajectory")
+    wait_sim_time(observer, 7.4, procs, timeout=240)
+    P = np.array(poses(observer))
+    hold = P[(P[:, 0] > 0.0) & (P[:, 0] <= 5.0)]
+    drift = np.hypot(hold[:, 1] - hold[0, 1], hold[:, 2] - hold[0, 2]).max()
+    print(f"hold: box drift over 5 s = {1e3 * drift:.3f} mm")
+    assert drift < 1e-3, f"box moved {drift * 1e3:.2f} mm while holding"
+    D = np.array([(stamp(m), *m.position) for m in observer.messages("/ct_hand/desired")])
+    assert D[:, 0].max() > 6.5 and np.ptp(D[:, 2]) > 0.019, "the lift was not commanded through /hand/desired"
+    late = P[P[:, 0] > 5.0]
+    err = np.array([np.hypot(x - np.interp(t, D[:, 0], D[:, 1]), y - np.interp(t, D[:, 0], D[:, 2])) for t, x, y, _ in late])
+    aerr = np.array([abs(a - np.interp(t, D[:, 0], D[:, 3])) for t, _, _, a in late])
+    print(f"track: max position error {1e3 * err.max():.3f} mm, max angle error {math.degrees(aerr.max()):.3f} deg")
+    # in-process the same tree tracks within 0.2 mm / 0.05°; bounds with margin for the
+    # interpolation of the 100 Hz desired stream and the 250 Hz ground truth
+    assert err.max() < 2e-3 and aerr.max() < math.radians(1.0)
+    assert abs(late[-1, 2] - 0.14) < 1e-3 and abs(late[-1, 3] - math.radians(10)) < math.radians(0.5)
+
+
+def _efforts(nodes, observer, tag):
+    topic = "/left/effort_command"
+    observer.clear(topic)
+    observer.subscribe(topic, JointState)
+    observer.subscribe("/sim/object_pose", PoseStamped)
+    observer.clear("/sim/object_pose")
+    procs = start_tree(nodes, PARAMS / "hand_fig4_6.yaml", overrides={"sim_bridge": {"duration": 1.2}})
+    procs["sim_bridge"].wait(180)
+    for p in procs.values():
+        p.stop()
+    return {round(stamp(m), 6): tuple(m.effort) for m in observer.messages(topic)}
+
+
+def test_two_lockstep_runs_give_bit_identical_efforts(nodes, observer):
+    a = _efforts(nodes, observer, "a")
+    b = _efforts(nodes, observer, "b")
+    common = sorted(set(a) & set(b))
+    assert len(common) > 1000, f"only {len(common)} common effort stamps"
+    diff = [t for t in common if a[t] != b[t]]
+    assert not diff, f"{len(diff)} of {len(common)} efforts differ, first at t={diff[0]}: {a[diff[0]]} vs {b[diff[0]]}"
+
+
+def test_killing_the_hand_node_leaves_the_fingers_holding_and_restart_resumes(nodes, observer):
+    observer.subscribe("/sim/object_pose", PoseStamped)
+    observer.subscribe("/diagnostics", DiagnosticArray)
+    observer.subscribe("/left/effort_command", JointState)
+    procs = start_tree(nodes, PARAMS / "hand_fig4_6.yaml",
+                       overrides={"sim_bridge": {"duration": 0.0}, "ct_hand": {"trajectory": "hold"}})
+    wait_sim_time(observer, 1.0, procs, timeout=120)
+    procs["ct_hand"].signal(signal.SIGKILL)
+    procs["ct_hand"].wait(10)
+    t_kill = stamp(observer.messages("/sim/object_pose")[-1])
+    live = {k: v for k, v in procs.items() if k != "ct_hand"}
+    wait_sim_time(observer, t_kill + 3.0, live, timeout=180)
+    P = np.array([p for p in poses(observer) if t_kill <= p[0] <= t_kill + 3.0])
+    move = np.hypot(P[:, 1] - P[0, 1], P[:, 2] - P[0, 2]).max()
+    print(f"hand node killed at t={t_kill:.2f}: box moved {1e3 * move:.3f} mm in 3 s")
+    assert move < 2e-3
+    errs = [s for m in observer.messages("/diagnostics") for s in m.status
+            if s.name == "/ff_fingers" and s.level == bytes([2]) and "holding" in s.message]
+    assert errs, "no ERROR 'holding' from ff_fingers on /diagnostics"
+    # restart: tracking resumes, no effort step larger than the bound
+    n_before = len(observer.messages("/left/effort_command"))
+    procs["ct_hand2"] = start_tree(nodes, PARAMS / "hand_fig4_6.yaml", procs=[("ct_hand", "ct_hand")],
+                                   overrides={"ct_hand": {"trajectory": "hold"}})["ct_hand"]
+    t_restart = stamp(observer.messages("/sim/object_pose")[-1])
+    wait_sim_time(observer, t_restart + 1.5, {k: v for k, v in procs.items() if k != "ct_hand"}, timeout=180)
+    E = np.array([m.effort for m in observer.messages("/left/effort_command")[n_before - 1:]])
+    step = np.abs(np.diff(E, axis=0)).max()
+    print(f"largest effort step over the restart: {step:.4f} N·m")
+    assert step < 0.02, f"effort step {step:.4f} N·m on restart"
+    ok = [s for m in observer.messages("/diagnostics") for s in m.status
+          if s.name == "/ff_fingers" and "parent back" in s.message]
+    assert ok, "ff_fingers did not report resuming"
+
+
+BAD = {
+    "nan": lambda m: m.position.__setitem__(0, float("nan")),
+    "length": lambda m: m.position.append(1.0),
+    "names": lambda m: m.name.__setitem__(0, "bogus"),
+}
+
+
+def _expected(names, n):
+    m = ExpectedState()
+    m.name = list(names)
+    m.position = [0.0] * n
+    return m
+
+
+def test_bad_messages_on_every_input_are_rejected_counted_and_the_grasp_holds(nodes, observer):
+    observer.subscribe("/sim/object_pose", PoseStamped)
+    observer.subscribe("/diagnostics", DiagnosticArray)
+    procs = start_tree(nodes, PARAMS / "hand_fig4_6.yaml",
+                       overrides={"sim_bridge": {"duration": 0.0}, "ct_hand": {"trajectory": "topic"}})
+    wait_sim_time(observer, 0.5, procs, timeout=120)
+    targets = {
+        "/pd_left/expected": lambda: _expected(["left_j1", "left_j2"], 2),
+        "/ff_fingers/expected": lambda: _expected(["x_l", "y_l", "x_r", "y_r"], 4),
+        "/hand/desired": lambda: _expected(["x", "y", "theta"], 3),
+    }
+    pubs = {t: observer.publisher(t, ExpectedState) for t in targets}
+    js = observer.publisher("/left/effort_command", JointState)
+    st = observer.publisher("/pd_left/state", RobotState)
+    time.sleep(1.0)
+    for _ in range(3):
+        for t, mk in targets.items():
+            for corrupt in BAD.values():
+                m = mk()
+                corrupt(m)
+                pubs[t].publish(m)
+        for corrupt in ("nan", "length", "names"):
+            m = JointState(name=["left_j1", "left_j2"], effort=[0.0, 0.0])
+            if corrupt == "nan":
+                m.effort[0] = float("nan")
+            elif corrupt == "length":
+                m.effort.append(0.0)
+            else:
+                m.name[0] = "bogus"
+            js.publish(m)
+        m = RobotState(name=["left_j1", "left_j2"], position=[float("inf"), 0.0], velocity=[0.0, 0.0])
+        st.publish(m)
+        time.sleep(0.2)
+    t0 = stamp(observer.messages("/sim/object_pose")[-1])
+    wait_sim_time(observer, t0 + 1.0, procs, timeout=120)
+    for name, p in procs.items():
+        assert p.alive(), f"{name} died: {p.stderr()[-2000:]}"
+    expect = {"/pd_left": "expected", "/ff_fingers": "expected", "/ct_hand": "expected",
+              "/sim_bridge": "/left/effort_command"}
+    seen = {}
+    for m in observer.messages("/diagnostics"):
+        for s in m.status:
+            for kv in s.values:
+                if kv.key.startswith("rejected["):
+                    seen.setdefault(s.name, {})[kv.key[9:-1]] = int(kv.value)
+    print("rejected counts:", seen)
+    for node, topic in expect.items():
+        assert seen.get(node, {}).get(topic, 0) >= 6, f"{node} did not count rejects on {topic}: {seen.get(node)}"
+    assert seen.get("/ff_fingers", {}).get("/pd_left/state", 0) >= 1
+    P = np.array(poses(observer))
+    assert np.hypot(*(P[-1, 1:3] - P[0, 1:3])) < 1e-3, "the grasp did not hold during the bad input"
