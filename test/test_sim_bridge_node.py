@@ -14,7 +14,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
@@ -277,8 +277,29 @@ def test_bad_effort_commands_are_rejected_counted_and_survived(nodes, observer):
     observer.subscribe("/diagnostics", DiagnosticArray)
     observer.clear("/diagnostics")
     observer.subscribe("/left/joint_states", JointState)
-    p = nodes("sim_bridge", params={"mode": "realtime", "start_delay": 0.2, "diagnostics_period": 0.25})
+    observer.subscribe("/sim/object_pose", PoseStamped)
+    observer.clear("/sim/object_pose")
+    # the disturbance parameter pushes the box up with 1.5 N (> m g = 0.98 N) for 100 s
+    p = nodes("sim_bridge", params={"mode": "realtime", "start_delay": 1.0, "diagnostics_period": 0.25,
+                                    "disturbance": [0.0, 100.0, 0.0, 1.5, 0.0]})
     observer.wait_for_messages("/left/joint_states", JointState, n=1, timeout=20, procs=[p])
+    # the disturbance lifts the box; a zero wrench on /sim/object_wrench clears the push and the
+    # box falls back (its height goes down again); a NaN wrench is rejected
+    observer.wait_for(lambda: any(m.pose.position.y > 0.3 for m in observer.messages("/sim/object_pose")), 5,
+                      "the pushed box to rise", [p])
+    wpub = observer.publisher("/sim/object_wrench", WrenchStamped)
+    _wait_matched(observer, wpub, "/sim/object_wrench")
+
+    def falling():
+        wpub.publish(WrenchStamped())
+        ys = [m.pose.position.y for m in observer.messages("/sim/object_pose")]
+        return len(ys) > 2 and ys[-1] < max(ys) - 0.05
+    observer.wait_for(falling, 10, "the box to fall after the zero wrench", [p])
+    nan_w = WrenchStamped()
+    nan_w.wrench.torque.z = math.nan
+    wpub.publish(nan_w)
+    observer.wait_for(lambda: _bridge_status(observer)[1].get("rejected[/sim/object_wrench]") == "1", 5,
+                      "the NaN wrench to be rejected", [p])
     pub = observer.publisher("/left/effort_command", JointState)
     _wait_matched(observer, pub, "/left/effort_command")
     good = [0.01, -0.02]
@@ -316,10 +337,11 @@ def test_scara_realtime_publishes_arm_states_and_tool_pose(nodes, observer):
     joints = _mjcf_joints("link1", "scara_wall.xml")
     observer.subscribe("/arm/joint_states", JointState)
     observer.subscribe("/sim/tool_pose", PoseStamped)
-    p = nodes("sim_bridge", params={"scenario": "scara", "mode": "realtime", "duration": 1.0, "start_delay": 0.2},
+    # start_delay: time for the observer's subscriptions to match before the 1 s of sim time
+    p = nodes("sim_bridge", params={"scenario": "scara", "mode": "realtime", "duration": 1.0, "start_delay": 1.5},
               name="sim_bridge_scara")
-    observer.wait_for_messages("/sim/tool_pose", PoseStamped, n=5, timeout=20, procs=[p])
-    assert p.wait(15) == 0, p.stderr()
+    assert p.wait(30) == 0, p.stderr()
+    observer.wait_for(lambda: len(observer.messages("/sim/tool_pose")) >= 5, 5, "5 tool poses")
     assert "scenario=scara" in p.stdout() and "steps=1000" in p.stdout()
     states = {_ns(m.header.stamp): m for m in observer.messages("/arm/joint_states")}
     assert list(next(iter(states.values())).name) == joints == ["j1", "j2", "quill", "roll"]
