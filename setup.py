@@ -21,6 +21,7 @@ EXECUTABLES = [
     ("bag_plot", "grasp_control.tools.bag_plot:entry"),
     ("sim_bridge", "sim_bridge.node:main"),
     ("bringup", "grasp_control.tools.bringup:entry"),
+    ("arm_experiment", "grasp_control.cli.arm_experiment:main"),
 ]
 
 setup(
