@@ -32,7 +32,6 @@ import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.clock import Clock, ClockType
-from rclpy.qos import QoSProfile
 from rosgraph_msgs.msg import Clock as ClockMsg
 from scipy.spatial.transform import Rotation
 from sensor_msgs.msg import JointState
@@ -76,7 +75,7 @@ PARAMS = [
 ]
 SUMMARY = __doc__.strip().splitlines()[0]
 
-CLOCK_QOS = QoSProfile(depth=1, reliability=BEST_EFFORT_1.reliability, history=BEST_EFFORT_1.history)
+CLOCK_QOS = BEST_EFFORT_1          # like `ros2 bag play --clock`: best effort, keep_last 1
 
 
 def _set_stamp(stamp, ns: int) -> None:
