@@ -18,6 +18,7 @@ sim_bridge:
 pd_left:
   ros__parameters:
     side: left
+    parent_timeout: 1.0
     mode: lockstep
     rate: 1000.0
     parent_rate: 500.0
@@ -26,6 +27,7 @@ pd_left:
 pd_right:
   ros__parameters:
     side: right
+    parent_timeout: 1.0
     mode: lockstep
     rate: 1000.0
     parent_rate: 500.0
@@ -33,6 +35,7 @@ pd_right:
     Kv: 0.02
 ff_fingers:
   ros__parameters:
+    parent_timeout: 0.5
     mode: lockstep
     rate: 500.0
     parent_rate: 100.0

@@ -12,12 +12,14 @@ sim_bridge:
 pd_left:
   ros__parameters:
     side: left
+    parent_timeout: 1.0
     mode: lockstep
     rate: 1000.0
     parent_rate: 100.0
 pd_right:
   ros__parameters:
     side: right
+    parent_timeout: 1.0
     mode: lockstep
     rate: 1000.0
     parent_rate: 100.0

@@ -182,3 +182,17 @@ def test_internal_force_created_by_attach_and_passed_down():
     # M̃ = M_p + 𝒜ᵀ M_R 𝒜 with 𝒜 = Gᵀ: 2 + 1 + 1 (eq. 4.4)
     assert np.allclose(rob.M(), [[4.0]])
     assert "internal force [squeeze]" in rob.tree()
+
+
+def test_raibert_craig_control_uses_the_sensed_force_along_the_force_directions_only():
+    """A leaf that reports its sensed force (n values) must not break the force feedback, which
+    acts on the n₂ force directions (regression: the whole F was passed)."""
+    from grasp_control.primitives import RaibertCraig
+    got = {}
+    leaf = define(np.eye(2), None, None, lambda: State(0.0, np.zeros(2), np.zeros(2), F=np.array([0.0, 3.0])),
+                  lambda e: got.__setitem__("F", e.F), names=["x", "y"], name="tool")
+    rc = control(leaf, RaibertCraig(position_dirs=[0], Kp=100.0, Kv=20.0, F_d=[5.0], Kf=0.5), name="rc")
+    rc.refresh()
+    rc.tick(0.0)
+    # force direction y: F₂ = F_d + K_f (F_d − F_y) = 5 + 0.5·(5 − 3) = 6
+    assert np.isclose(got["F"][1], 6.0)

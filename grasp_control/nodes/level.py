@@ -36,7 +36,8 @@ LEVEL_PARAMS = [
     Param("parent_rate", float, 0.0, "rate of the parent level (Hz); 0 = no lockstep parent "
           "(top of the tree, fed by a desired trajectory)", range=(0.0, 100000.0)),
     Param("parent_timeout", float, 0.5, "wall seconds without the parent's message before "
-          "holding (ERROR on /diagnostics)", range=(0.01, 60.0)),
+          "holding (ERROR on /diagnostics); must exceed the parent's own parent_timeout, so that the "
+          "level whose parent died is the one that holds", range=(0.01, 60.0)),
     Param("state_topic", str, "~/state", "where this level's rd() is published (up the tree)"),
     Param("expected_topic", str, "~/expected", "where this level's wr() arrives from its parent"),
 ]

@@ -132,7 +132,10 @@ class ComputedTorque(Controller):
         F = _zero_if_none(M, (d, d)) @ acc + _zero_if_none(C, (d, d)) @ vel + _zero_if_none(N, (d,))
         F_e = F[:n] + F_d
         Fi = self.internal_force(robot, F_e, Fi_d) if self.internal_force is not None else Fi_d
-        return Expected(t, x_e, xd_e, xdd_e, F_e, Fi, xdi_e, robot.names)
+        # with internal motions the written force is all of eq. 4.22's F (external first): the
+        # ATTACH below applies the internal part along K (without it ẋ_i would be uncontrolled)
+        F_out = np.concatenate([F_e, F[n:]]) if ni else F_e
+        return Expected(t, x_e, xd_e, xdd_e, F_out, Fi, xdi_e, robot.names)
 
 
 class FeedForward(ComputedTorque):
@@ -236,7 +239,10 @@ class RaibertCraig(Controller):
         n = robot.n
         x_d, xd_d, xdd_d, _, Fi_d, _ = self._desired(robot, desired, t, s)
         M, C, N = robot.M(), robot.C(), robot.N()
+        # the sensed force along the force directions only (laws.raibert_craig takes n₂ values)
+        _, force_dirs = laws.split_directions(self.position_dirs, n, "RaibertCraig")
+        F_meas = None if s.F is None else np.asarray(s.F, float)[force_dirs]
         F = laws.raibert_craig(_zero_if_none(M, (n, n)), _zero_if_none(C, (n, n)), _zero_if_none(N, (n,)),
                                s.x, s.xd, x_d, xd_d, xdd_d, self.position_dirs, self.Kp, self.Kv,
-                               self.F_d, self.Kf, s.F)
+                               self.F_d, self.Kf, F_meas)
         return Expected(t, x_d, xd_d, xdd_d, F, Fi_d, None, robot.names)
