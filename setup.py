@@ -22,6 +22,7 @@ EXECUTABLES = [
     ("sim_bridge", "sim_bridge.node:main"),
     ("bringup", "grasp_control.tools.bringup:entry"),
     ("arm_experiment", "grasp_control.cli.arm_experiment:main"),
+    ("hand_inprocess", "grasp_control.cli.hand_inprocess:main"),
 ]
 
 setup(

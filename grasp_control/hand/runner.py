@@ -5,6 +5,13 @@ built by :func:`grasp_control.hand.tree.build_tree`. Every simulator step (1 ms)
 tree, write the desired box trajectory to the root, tick the controllers that are due (parents
 first), step MuJoCo. Ground truth (box pose, contact forces) is recorded for evaluation only; the
 controllers never see it.
+
+Trace row k: time t_k, the box pose at t_k, and the contact forces / cone margins MuJoCo applied
+DURING step k (read after ``mj_step``, i.e. computed from the torques the tree wrote at t_k).
+Reading them before the step gave the previous step's forces — at k = 0 those of the reset's
+``mj_forward`` with zero torques, where both contacts slide on the cone boundary, so
+``min_cone_margin_N`` read exactly 0.0 in every run. ``min_cone_margin_N`` is the least
+μ f_n − |f_t| over all recorded steps and active contacts (NaN if none was ever active).
 """
 from __future__ import annotations
 
@@ -142,10 +149,18 @@ def run_inprocess(hierarchy: str = "fig4.6", trajectory: str = "lift_rotate", du
         root.tick(t)
         if top_due:       # the top's own estimate is computed at its rate; recorded then (else NaN)
             est = root.rd().x.copy()
+        pose = plant.object_pose()
+        plant.step()
+        # Contact forces AFTER the step: mj_step computed them at t_k from this tick's torques
+        # (before it, d holds the previous step's forces — at k = 0 those of the reset's
+        # mj_forward with ZERO torques, where both contacts slide on the cone boundary, margin
+        # exactly 0). Kinematics are still those of t_k, qvel is v_{k+1}: the semi-implicit step
+        # moves q by dt·v_{k+1}, so dt·|v_t,k+1| is exactly the slip of this step.
         readings = plant.contacts()
+        slip += plant.dt * np.asarray(_slip_velocities(plant, m, d, box_body, finger_bodies, readings))
         if k % record_every == 0:
             rec["t"].append(t)
-            rec["object_pose"].append(plant.object_pose())
+            rec["object_pose"].append(pose)
             rec["estimated_pose"].append(est if top_due else np.full(3, np.nan))
             rec["desired_pose"].append(xd)
             rec["contact_normal_force"].append([r.f_n if r.active else np.nan for r in readings])
@@ -153,8 +168,6 @@ def run_inprocess(hierarchy: str = "fig4.6", trajectory: str = "lift_rotate", du
             rec["contact_margin"].append([r.margin if r.active else np.nan for r in readings])
             rec["effort"].append(np.concatenate([plant.applied_torque("left"), plant.applied_torque("right")]))
             rec["squeeze"].append(_last_squeeze(root, sq))
-        slip += plant.dt * np.asarray(_slip_velocities(plant, m, d, box_body, finger_bodies, readings))
-        plant.step()
         if progress and time.perf_counter() - last_print > 1.0:
             last_print = time.perf_counter()
             print(f"\r  [{hierarchy}] sim t = {plant.time:6.2f} / {duration:.2f} s", end="", file=sys.stderr, flush=True)
