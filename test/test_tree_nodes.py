@@ -163,7 +163,10 @@ def test_bad_messages_on_every_input_are_rejected_counted_and_the_grasp_holds(no
     pubs = {t: observer.publisher(t, ExpectedState) for t in targets}
     js = observer.publisher("/left/effort_command", JointState)
     st = observer.publisher("/pd_left/state", RobotState)
-    time.sleep(1.0)
+    # messages published before discovery matched the node's subscription are simply lost
+    observer.wait_for(lambda: all(p.get_subscription_count() > 0 for p in [*pubs.values(), js, st]), 30,
+                      "the nodes' input subscriptions to match", procs.values())
+    time.sleep(0.5)
     for _ in range(3):
         for t, mk in targets.items():
             for corrupt in BAD.values():

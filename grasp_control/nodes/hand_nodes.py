@@ -20,7 +20,7 @@ import sys
 import numpy as np
 
 from grasp_control.hand.model import PlanarHand
-from grasp_control.hand.tree import (FINGERTIP_NAMES, HIERARCHIES, HandGains, ct_level, ff_level,
+from grasp_control.hand.tree import (FINGERTIP_NAMES, HIERARCHIES, BoxAngle, HandGains, ct_level, ff_level,
                                      fingers_level, hand_level)
 from grasp_control.nodes.common import ConfigError, Param, run_node
 from grasp_control.nodes.level import LEVEL_PARAMS, LevelNode
@@ -151,8 +151,16 @@ class CtHand(LevelNode):
 
     def build(self):
         h = self.p["hierarchy"]
-        fingers = self.proxies[0] if h == "fig4.6" else fingers_level(self.hand, self.proxies)
-        hand = hand_level(self.hand, fingers)
+        # the box-angle estimate places the contact point on the rolling tip spheres; it is shared
+        # when both ATTACH levels live in this node (ct_top, pd_only). The ff_fingers node of
+        # fig4.6 runs with β = 0 (the estimate is not sent down the tree; measured effect in the
+        # distributed fig4.6 run: 0.2 mm / 0.05° tracking error)
+        b = BoxAngle()
+        if h == "fig4.6":
+            fingers = self.proxies[0]
+        else:
+            fingers = fingers_level(self.hand, self.proxies, box_angle=b, inverse=(h != "ct_top"))
+        hand = hand_level(self.hand, fingers, box_angle=b, inverse=(h != "ct_top"))
         if self.p["trajectory"] != "topic":
             from grasp_control.trajectories import make_trajectory
             p = self.p
