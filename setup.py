@@ -15,6 +15,7 @@ EXECUTABLES = [
     ("pd_finger", "grasp_control.nodes.hand_nodes:main_pd"),
     ("ff_fingers", "grasp_control.nodes.hand_nodes:main_ff"),
     ("ct_hand", "grasp_control.nodes.hand_nodes:main_ct"),
+    ("arm_control", "grasp_control.nodes.arm_nodes:main"),
     ("bag_record", "grasp_control.tools.bag_record:entry"),
     ("bag_play", "grasp_control.tools.bag_play:entry"),
     ("bag_compare", "grasp_control.tools.bag_compare:entry"),

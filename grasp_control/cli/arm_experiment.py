@@ -2,6 +2,10 @@
 in one process against MuJoCo (SCARA stand-in, wall rotated 3 deg, x sinusoid).
 
     arm_experiment --law both --duration 10 --release 8.5 --json m.json --trace t.npz --plot fig.png
+    arm_experiment --from-bag BAG_DIR [BAG_DIR ...] --plot fig.png [--json m.json]
+
+With ``--from-bag`` nothing is simulated: the traces come from bags of the node tree
+(``bringup params/arm_hybrid.yaml --record BAG_DIR``; see grasp_control.arm.bag_plot), one per law.
 """
 from __future__ import annotations
 
@@ -31,11 +35,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--trace", help="write the trace to this .npz (law name appended when --law both)")
     p.add_argument("--plot", help="write Fig. 3.2 (PNG) with every law run")
     p.add_argument("--progress", action="store_true", help="print sim time to stderr")
+    p.add_argument("--from-bag", nargs="+", metavar="BAG_DIR",
+                   help="analyse and plot recorded node-tree runs (one bag per law) instead of simulating")
     return p
 
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
+    if args.from_bag:
+        return _from_bags(args)
     from grasp_control.arm.runner import run_experiment
     laws = LAWS if args.law == "both" else (args.law,)
     results = {}
@@ -62,6 +70,29 @@ def main(argv=None) -> int:
     if args.plot:
         from grasp_control.arm.plot import plot_fig_3_2
         plot_fig_3_2({law: r.trace for law, r in results.items()}, args.plot)
+    return 0
+
+
+def _from_bags(args) -> int:
+    from grasp_control.arm.bag_plot import metrics_from_bag, plot_from_bags
+    from grasp_control.tools.bagfmt import BagError
+    try:
+        if args.plot:
+            _, metrics = plot_from_bags(args.from_bag, args.plot)
+        else:
+            metrics = {}
+            for b in args.from_bag:
+                tr, m = metrics_from_bag(b)
+                metrics[tr["law"] or b] = m
+    except (BagError, ValueError, OSError) as exc:
+        print(f"arm_experiment: {exc}", file=sys.stderr)
+        return 2
+    text = json.dumps(metrics, indent=2, sort_keys=True)
+    if args.json:
+        with open(args.json, "w") as f:
+            f.write(text + "\n")
+    else:
+        print(text)
     return 0
 
 

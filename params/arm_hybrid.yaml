@@ -1,0 +1,34 @@
+# The GE-A4 hybrid stiffness experiment of Murray (1990) §3.6 (Figs. 3.1-3.2) as a node tree:
+#   sim_bridge (MuJoCo SCARA against a wall rotated 3 deg) -> arm_control (1 kHz):
+#   CONTROL(ATTACH(J, I, h, nil, arm), hybrid stiffness, eq. 3.21); the desired tool trajectory
+#   (approach to Delta past the expected surface, x sinusoid) is generated in arm_control from
+#   sim time, so lockstep runs are deterministic.
+# Start it with:  bringup params/arm_hybrid.yaml [--duration 10] [--mode lockstep|realtime] [--record BAG]
+# Fig. 3.2 from a bag:  arm_experiment --from-bag BAG --plot fig.png
+bringup:
+  ros__parameters:
+    processes: ["arm_control:arm_control", "sim_bridge:sim_bridge"]
+sim_bridge:
+  ros__parameters:
+    scenario: scara
+    mode: lockstep
+    duration: 10.0
+    clock_rate: 100.0
+    contacts_rate: 1000.0      # ground truth every step: the force check needs the 1 ms trace
+arm_control:
+  ros__parameters:
+    law: hybrid_stiffness
+    mode: lockstep
+    rate: 1000.0
+    parent_rate: 0.0
+    trajectory: wall_task
+    penetration: 0.003
+    desired_force: 10.0
+    amplitude: 0.1
+    frequency: 0.5
+    t_approach: 0.5
+    t_start: 1.0
+    t_ramp: 1.0
+    lam1: 30.0
+    lam2: 60.0
+    Kv: 200.0
