@@ -92,8 +92,8 @@ class ScaraArm:
         return self.chain.jacobian_dot(theta, thetad)[_ROWS]
 
     def h_inv(self, x, theta_ref) -> np.ndarray:
-        """θ with h(θ) = x on the elbow branch of ``theta_ref`` (sign of q2); roll unwrapped
-        towards ``theta_ref``. Raises SingularityError when (x, y) is out of reach."""
+        """θ with h(θ) = x on the elbow branch of ``theta_ref`` (sign of q2); q1 and the roll
+        unwrapped towards ``theta_ref``. Raises SingularityError when (x, y) is out of reach."""
         x = np.asarray(x, float)
         px, py = x[0] - self.base[0], x[1] - self.base[1]
         c2 = (px * px + py * py - self.a1 ** 2 - self.a2 ** 2) / (2 * self.a1 * self.a2)
@@ -103,6 +103,8 @@ class ScaraArm:
         sgn = 1.0 if float(np.asarray(theta_ref)[1]) >= 0 else -1.0
         q2 = sgn * math.acos(c2)
         q1 = math.atan2(py, px) - math.atan2(self.a2 * math.sin(q2), self.a1 + self.a2 * math.cos(q2))
+        r1 = float(np.asarray(theta_ref)[0])
+        q1 = r1 + (q1 - r1 + math.pi) % (2 * math.pi) - math.pi      # the revolution of theta_ref
         q3 = x[2] - self.z0
         q4 = x[3] - self.yaw0 - q1 - q2
         r = float(np.asarray(theta_ref)[3])

@@ -21,7 +21,7 @@ from typing import Callable, Sequence
 import numpy as np
 from grasp_control_msgs.msg import ExpectedState, RobotState
 
-from grasp_control.nodes.common import ERROR, OK, WARN, ConfigError, GraspNode, Param, RELIABLE_10, BEST_EFFORT_1
+from grasp_control.nodes.common import ERROR, OK, WARN, ConfigError, GraspNode, Param, RELIABLE_10, BEST_EFFORT_1, LOCKSTEP
 from grasp_control.nodes.msgs import BadMessage, expected_from_msg, state_to_msg
 from grasp_control.primitives.state import Expected
 
@@ -61,17 +61,18 @@ class LevelNode(GraspNode):
             if r and abs(p["sim_rate"] / r - round(p["sim_rate"] / r)) > 1e-9:
                 raise ConfigError(f"parameter '{key}' = {r} must divide sim_rate = {p['sim_rate']}")
         self.lockstep = p["mode"] == "lockstep"
-        self.qos = RELIABLE_10 if self.lockstep else BEST_EFFORT_1
+        self.qos = LOCKSTEP if self.lockstep else BEST_EFFORT_1
         self.daughters: list = []
         self.root = None          # the hosted (controlled) robot
         self.top = None           # robot whose rd() is published up
         self.state_pub = self.create_publisher(RobotState, p["state_topic"], self.qos)
-        self.expected_sub = self.create_subscription(ExpectedState, p["expected_topic"], self._on_expected, RELIABLE_10)
+        self.expected_sub = self.create_subscription(ExpectedState, p["expected_topic"], self._on_expected, LOCKSTEP if self.lockstep else RELIABLE_10)
         self.parent_msg: Expected | None = None
         self.parent_wall = None
         self.holding = False
         self._pending_t = None
         self._pending_since = None
+        self._queue: list[float] = []
         self._last_t = None
         self.ticks = 0
         self.stats = self.loop("tick", 1.0 / p["rate"])
@@ -94,33 +95,47 @@ class LevelNode(GraspNode):
             d.on_message = self._on_daughter
 
     def _on_daughter(self, _state) -> None:
-        if any(d.latest is None for d in self.daughters):
+        """A daughter state arrived: queue every tick for which all daughters have reported, and
+        process the queue in stamp order (a tick waiting for its parent blocks the ones after it,
+        so no tick is skipped even when states arrive faster than the tree answers, e.g. replay)."""
+        common = None
+        for d in self.daughters:
+            stamps = {round(s.t, 9) for s, _ in d.history}
+            common = stamps if common is None else common & stamps
+        if not common:
             return
-        ts = {round(d.latest.t, 9) for d in self.daughters}
-        if len(ts) != 1:
-            return                    # wait until all daughters report the same tick
-        t = self.daughters[0].latest.t
-        if self._last_t is not None and t <= self._last_t + 1e-12:
-            return
-        if self.root is None:
-            try:
-                self.root, self.top = self.build()
-            except ValueError as exc:   # e.g. a singular configuration: say why, keep waiting
-                self.get_logger().error(f"cannot build the tree yet: {exc}", throttle_duration_sec=2.0)
+        last = -np.inf if self._last_t is None else round(self._last_t, 9)
+        queued = set(self._queue)
+        for t in sorted(common):
+            if t > last and t not in queued and _on_grid(t, self.p["rate"]):
+                self._queue.append(t)
+        self._queue.sort()
+        self._drain()
+
+    def _drain(self) -> None:
+        while self._queue and self._pending_t is None:
+            t = self._queue[0]
+            for d in self.daughters:
+                d.select(t)
+            if self.root is None:
+                try:
+                    self.root, self.top = self.build()
+                except ValueError as exc:   # e.g. a singular configuration: say why, keep waiting
+                    self.get_logger().error(f"cannot build the tree yet: {exc}", throttle_duration_sec=2.0)
+                    self._queue.pop(0)
+                    return
+                self.get_logger().info("hosting:\n" + self.root.tree())
+            self._queue.pop(0)
+            self._last_t = t
+            self.root.refresh()
+            top = self.p["parent_rate"] == 0
+            parent_due = not top and _on_grid(t, self.p["parent_rate"])
+            if parent_due or top:          # the top publishes its state (e.g. /hand/state) every tick
+                self._publish_state(t)
+            if self.lockstep and parent_due and not self.holding and not self._have_parent(t):
+                self._pending_t, self._pending_since = t, time.monotonic()
                 return
-            self.get_logger().info("hosting:\n" + self.root.tree())
-        if not _on_grid(t, self.p["rate"]):
-            return
-        self._last_t = t
-        self.root.refresh()
-        top = self.p["parent_rate"] == 0
-        parent_due = not top and _on_grid(t, self.p["parent_rate"])
-        if parent_due or top:          # the top publishes its state (e.g. /hand/state) every tick
-            self._publish_state(t)
-        if self.lockstep and parent_due and not self.holding and not self._have_parent(t):
-            self._pending_t, self._pending_since = t, time.monotonic()
-            return
-        self._run(t)
+            self._run(t)
 
     def _have_parent(self, t: float) -> bool:
         return self.parent_msg is not None and abs(self.parent_msg.t - t) < 1e-9
@@ -153,6 +168,7 @@ class LevelNode(GraspNode):
         if self._pending_t is not None and abs(e.t - self._pending_t) < 1e-9:
             t, self._pending_t = self._pending_t, None
             self._run(t)
+            self._drain()
 
     def _check_parent(self) -> None:
         timeout = self.p["parent_timeout"]
@@ -169,6 +185,7 @@ class LevelNode(GraspNode):
             if self._pending_t is not None:
                 t, self._pending_t = self._pending_t, None
                 self._run(t)
+                self._drain()
 
     def _hold(self) -> None:
         self.holding = True
