@@ -27,7 +27,8 @@ def test_replaying_recorded_leaf_states_reproduces_the_recorded_efforts(nodes, t
     tree = start_tree(nodes, params, procs=[p for p in FIG46 if p[0] != "sim_bridge"])
     replay = tmp_path / "replay"
     rec2 = nodes("bag_record", "-o", str(replay), *COMMANDS, name="bag_record_replay")
-    play = nodes("bag_play", str(live), "--topics", *LEAF_STATES, "--rate", "0.1", "--delay", "3.0", name="bag_play")
+    play = nodes("bag_play", str(live), "--topics", *LEAF_STATES, "--rate", "0.1",
+                 "--wait-for-subscribers", "60", "--delay", "1.0", name="bag_play")
     assert play.wait(300) == 0, play.stderr()[-2000:]
     import time
     time.sleep(1.0)

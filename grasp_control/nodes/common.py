@@ -25,7 +25,7 @@ from grasp_control.timing import LoopStats
 # diagnostic levels as ints (DiagnosticStatus.OK etc. are bytes in rclpy)
 OK, WARN, ERROR, STALE = 0, 1, 2, 3
 
-__all__ = ["OK", "WARN", "ERROR", "STALE", "Param", "ConfigError", "GraspNode", "run_node", "usage_text", "BEST_EFFORT_1", "LOCKSTEP",
+__all__ = ["OK", "WARN", "ERROR", "STALE", "Param", "ConfigError", "GraspNode", "run_node", "usage_text", "BEST_EFFORT_1",
            "RELIABLE_10"]
 
 # QoS used on the control edges: the latest value is all that matters (like /clock).
@@ -33,8 +33,7 @@ BEST_EFFORT_1 = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
                            history=HistoryPolicy.KEEP_LAST)
 RELIABLE_10 = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                          history=HistoryPolicy.KEEP_LAST)
-# lockstep edges: nothing may be lost, also when a level drains a backlog of ticks in a burst
-LOCKSTEP = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
+
 
 _PTYPES = {
     bool: ParameterType.PARAMETER_BOOL,

@@ -21,7 +21,7 @@ from typing import Callable, Sequence
 import numpy as np
 from grasp_control_msgs.msg import ExpectedState, RobotState
 
-from grasp_control.nodes.common import ERROR, OK, WARN, ConfigError, GraspNode, Param, RELIABLE_10, BEST_EFFORT_1, LOCKSTEP
+from grasp_control.nodes.common import ERROR, OK, WARN, ConfigError, GraspNode, Param, RELIABLE_10, BEST_EFFORT_1
 from grasp_control.nodes.msgs import BadMessage, expected_from_msg, state_to_msg
 from grasp_control.primitives.state import Expected
 
@@ -61,18 +61,22 @@ class LevelNode(GraspNode):
             if r and abs(p["sim_rate"] / r - round(p["sim_rate"] / r)) > 1e-9:
                 raise ConfigError(f"parameter '{key}' = {r} must divide sim_rate = {p['sim_rate']}")
         self.lockstep = p["mode"] == "lockstep"
-        self.qos = LOCKSTEP if self.lockstep else BEST_EFFORT_1
+        # lockstep: reliable, keep_last 10. (A deeper history was tried: with a killed reader still
+        # matched until its DDS lease expires, a 1000-deep reliable writer slowed the whole tree to
+        # ~1 % of its rate.)
+        self.qos = RELIABLE_10 if self.lockstep else BEST_EFFORT_1
         self.daughters: list = []
         self.root = None          # the hosted (controlled) robot
         self.top = None           # robot whose rd() is published up
         self.state_pub = self.create_publisher(RobotState, p["state_topic"], self.qos)
-        self.expected_sub = self.create_subscription(ExpectedState, p["expected_topic"], self._on_expected, LOCKSTEP if self.lockstep else RELIABLE_10)
+        self.expected_sub = self.create_subscription(ExpectedState, p["expected_topic"], self._on_expected, RELIABLE_10)
         self.parent_msg: Expected | None = None
         self.parent_wall = None
         self.holding = False
         self._pending_t = None
         self._pending_since = None
-        self._queue: list[float] = []
+        self._deferred_t = None
+        self._matched = False
         self._last_t = None
         self.ticks = 0
         self.stats = self.loop("tick", 1.0 / p["rate"])
@@ -95,47 +99,53 @@ class LevelNode(GraspNode):
             d.on_message = self._on_daughter
 
     def _on_daughter(self, _state) -> None:
-        """A daughter state arrived: queue every tick for which all daughters have reported, and
-        process the queue in stamp order (a tick waiting for its parent blocks the ones after it,
-        so no tick is skipped even when states arrive faster than the tree answers, e.g. replay)."""
-        common = None
-        for d in self.daughters:
-            stamps = {round(s.t, 9) for s, _ in d.history}
-            common = stamps if common is None else common & stamps
-        if not common:
+        if any(d.latest is None for d in self.daughters):
             return
-        last = -np.inf if self._last_t is None else round(self._last_t, 9)
-        queued = set(self._queue)
-        for t in sorted(common):
-            if t > last and t not in queued and _on_grid(t, self.p["rate"]):
-                self._queue.append(t)
-        self._queue.sort()
-        self._drain()
-
-    def _drain(self) -> None:
-        while self._queue and self._pending_t is None:
-            t = self._queue[0]
-            for d in self.daughters:
-                d.select(t)
-            if self.root is None:
-                try:
-                    self.root, self.top = self.build()
-                except ValueError as exc:   # e.g. a singular configuration: say why, keep waiting
-                    self.get_logger().error(f"cannot build the tree yet: {exc}", throttle_duration_sec=2.0)
-                    self._queue.pop(0)
-                    return
-                self.get_logger().info("hosting:\n" + self.root.tree())
-            self._queue.pop(0)
-            self._last_t = t
-            self.root.refresh()
-            top = self.p["parent_rate"] == 0
-            parent_due = not top and _on_grid(t, self.p["parent_rate"])
-            if parent_due or top:          # the top publishes its state (e.g. /hand/state) every tick
-                self._publish_state(t)
-            if self.lockstep and parent_due and not self.holding and not self._have_parent(t):
-                self._pending_t, self._pending_since = t, time.monotonic()
+        ts = {round(d.latest.t, 9) for d in self.daughters}
+        if len(ts) != 1:
+            return                    # wait until all daughters report the same tick
+        t = self.daughters[0].latest.t
+        if self._last_t is not None and t <= self._last_t + 1e-12:
+            return
+        if self.lockstep and not self._edges_matched():
+            self._deferred_t = t      # the watchdog runs it once discovery has matched every edge
+            return
+        self._deferred_t = None
+        if self.root is None:
+            try:
+                self.root, self.top = self.build()
+            except ValueError as exc:   # e.g. a singular configuration: say why, keep waiting
+                self.get_logger().error(f"cannot build the tree yet: {exc}", throttle_duration_sec=2.0)
                 return
-            self._run(t)
+            self.get_logger().info("hosting:\n" + self.root.tree())
+        if not _on_grid(t, self.p["rate"]):
+            return
+        self._last_t = t
+        self.root.refresh()
+        top = self.p["parent_rate"] == 0
+        parent_due = not top and _on_grid(t, self.p["parent_rate"])
+        if parent_due or top:          # the top publishes its state (e.g. /hand/state) every tick
+            self._publish_state(t)
+        if self.lockstep and parent_due and not self.holding and not self._have_parent(t):
+            self._pending_t, self._pending_since = t, time.monotonic()
+            return
+        self._run(t)
+
+    def _edges_matched(self) -> bool:
+        """In lockstep nothing may be lost, and a message published before discovery matched the
+        reader is lost: start ticking only once every edge of this level is matched (the state
+        up to the parent, the expected states down to each daughter)."""
+        if self._matched:
+            return True
+        ok = all(d._pub.get_subscription_count() > 0 for d in self.daughters)
+        if self.p["parent_rate"] > 0:
+            ok = ok and self.state_pub.get_subscription_count() > 0
+        if ok:
+            self._matched = True
+            self.set_status(OK, "ok")
+        else:
+            self.set_status(WARN, "waiting for the tree's edges to be discovered")
+        return ok
 
     def _have_parent(self, t: float) -> bool:
         return self.parent_msg is not None and abs(self.parent_msg.t - t) < 1e-9
@@ -168,9 +178,10 @@ class LevelNode(GraspNode):
         if self._pending_t is not None and abs(e.t - self._pending_t) < 1e-9:
             t, self._pending_t = self._pending_t, None
             self._run(t)
-            self._drain()
 
     def _check_parent(self) -> None:
+        if self._deferred_t is not None and self._edges_matched():
+            self._on_daughter(None)    # the tick that arrived while the edges were being discovered
         timeout = self.p["parent_timeout"]
         now = time.monotonic()
         # a parent that never spoke has not "gone silent": at start-up a lockstep level waits for it
@@ -185,7 +196,6 @@ class LevelNode(GraspNode):
             if self._pending_t is not None:
                 t, self._pending_t = self._pending_t, None
                 self._run(t)
-                self._drain()
 
     def _hold(self) -> None:
         self.holding = True
@@ -232,5 +242,7 @@ class LevelNode(GraspNode):
         if self.lockstep:
             extra.append(("wall_rate_hz", f"{self.wall_stats.rate:.6g}"))
             self.wall_stats.reset_window()
+        extra.append(("waiting_for_parent_at", "" if self._pending_t is None else f"{self._pending_t:.4f}"))
+        extra.append(("daughter_last_stamps", ",".join(f"{d.latest.t:.4f}" if d.latest else "-" for d in self.daughters)))
         return extra + [("ticks", str(self.ticks)), ("holding", str(self.holding)),
                 ("last_tick_sim_time", f"{self._last_t if self._last_t is not None else float('nan'):.4f}")]

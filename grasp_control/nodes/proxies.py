@@ -15,7 +15,6 @@ distributed (DESIGN.md, layer 4). Two kinds:
 """
 from __future__ import annotations
 
-from collections import deque
 from typing import Callable, Sequence
 
 import numpy as np
@@ -26,10 +25,7 @@ from grasp_control.nodes.msgs import BadMessage, expected_to_msg, s_to_stamp, st
 from grasp_control.primitives.robot import Robot
 from grasp_control.primitives.state import Expected, State
 
-__all__ = ["StateProxy", "JointLeafProxy", "HISTORY"]
-
-#: states kept per proxy so that a level can process its ticks in stamp order
-HISTORY = 256
+__all__ = ["StateProxy", "JointLeafProxy"]
 
 
 class _Proxy(Robot):
@@ -39,7 +35,6 @@ class _Proxy(Robot):
         super().__init__(name, names, internal_force_names, internal_velocity_names)
         self.node = node
         self.latest: State | None = None
-        self.history: deque[State] = deque(maxlen=HISTORY)   # recent states, for ticks in stamp order
         self.received = 0
         self.on_message: Callable[[State], None] | None = None
 
@@ -48,28 +43,8 @@ class _Proxy(Robot):
             raise RuntimeError(f"proxy {self.name}: no state received yet")
         return self.latest
 
-    def refresh(self) -> None:   # the state is the selected (or last) one; nothing to invalidate
+    def refresh(self) -> None:   # the state is whatever arrived last; nothing to invalidate
         self._cache.clear()
-
-    def _store(self, s: State, dyn=None) -> None:
-        self.history.append((s, dyn) if dyn is not None else (s, None))
-        self.latest = s
-        if dyn is not None:
-            self._dyn = dyn
-        self.received += 1
-        if self.on_message is not None:
-            self.on_message(s)
-
-    def select(self, t: float) -> None:
-        """Make the state stamped t the current one (rd(), M, C, N) for the tick at t."""
-        for s, dyn in reversed(self.history):
-            if abs(s.t - t) < 1e-9:
-                self.latest = s
-                if dyn is not None:
-                    self._dyn = dyn
-                self._cache.clear()
-                return
-        raise KeyError(f"proxy {self.name}: no state stamped {t}")
 
 
 class StateProxy(_Proxy):
@@ -95,7 +70,11 @@ class StateProxy(_Proxy):
         if s.M is not None and s.M.shape != (d, d):
             self.node.reject(self.state_topic, f"dynamics_dim {s.M.shape[0]}, expected {d}")
             return
-        self._store(State(s.t, s.x, s.xd, s.xdd, s.F, s.Fi, s.xdi, self.names), (s.M, s.C, s.N))
+        self._dyn = (s.M, s.C, s.N)
+        self.latest = State(s.t, s.x, s.xd, s.xdd, s.F, s.Fi, s.xdi, self.names)
+        self.received += 1
+        if self.on_message is not None:
+            self.on_message(self.latest)
 
     def _M(self):
         return self._dyn[0]
@@ -144,7 +123,10 @@ class JointLeafProxy(_Proxy):
         except BadMessage as exc:
             self.node.reject(self.state_topic, str(exc))
             return
-        self._store(State(stamp_to_s(msg.header.stamp), x, xd, None, F, None, None, self.names))
+        self.latest = State(stamp_to_s(msg.header.stamp), x, xd, None, F, None, None, self.names)
+        self.received += 1
+        if self.on_message is not None:
+            self.on_message(self.latest)
 
     def _M(self):
         return self._Mf(self.rd())

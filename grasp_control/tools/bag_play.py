@@ -54,6 +54,9 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("-d", "--delay", type=float, default=0.0, metavar="S",
                     help="wait S seconds (wall) after creating the publishers before playing")
     ap.add_argument("--qos-profile-overrides-path", metavar="FILE", help="YAML: {topic: {reliability, ...}}")
+    ap.add_argument("--wait-for-subscribers", type=float, default=0.0, metavar="S",
+                    help="before playing, wait up to S seconds (wall) until every played topic has a matched "
+                         "subscriber (messages published before discovery matched are lost); then play")
     return ap
 
 
@@ -219,6 +222,15 @@ def _play(args, argv, reader, topics, classes, qos, remap) -> int:
 
     def play():
         try:
+            if args.wait_for_subscribers > 0:
+                t_end = time.monotonic() + args.wait_for_subscribers
+                while not stop.is_set() and time.monotonic() < t_end and \
+                        any(p.get_subscription_count() == 0 for p in pubs.values()):
+                    stop.wait(0.05)
+                missing = [t for t, p in pubs.items() if p.get_subscription_count() == 0]
+                if missing:
+                    print(f"bag_play: no subscriber after {args.wait_for_subscribers} s on {missing}; playing anyway",
+                          file=sys.stderr)
             if args.delay:
                 stop.wait(args.delay)
             clock.reset(start)
