@@ -167,6 +167,7 @@ class SimBridge(GraspNode):
         self._win_wall, self._win_k = time.perf_counter(), 0
         self.lockstep_waits = 0
         self.lockstep_timeouts = 0
+        self._answered: set[str] = set()     # groups that answered at least once (lockstep)
         self._win_timeouts = 0
         self.stale_efforts = 0
         self.wait_stats = RunningStats()
@@ -220,6 +221,7 @@ class SimBridge(GraspNode):
         key = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         if self._waiting and key == self._key:
             self._reply[group] = tau
+            self._answered.add(group)
             if len(self._reply) == len(self.groups):
                 self._lockstep_advance(timed_out=False)
         elif self._started and key > self._key:
@@ -353,6 +355,15 @@ class SimBridge(GraspNode):
                 self._key, self._waiting, self._t_pub = self._stamp_ns(), True, time.perf_counter()
             return
         if self._waiting and now - self._t_pub > self.p["lockstep_timeout"]:
+            never = [g for g in self.groups if g not in self._answered]
+            if never:
+                # a controller that never answered has not gone silent: the state may have been
+                # published before discovery matched it (or the publisher seen was somebody
+                # else's), so publish the same t_k again and keep waiting instead of stepping
+                self.set_status(WARN, f"lockstep: waiting for the first efforts of {never}")
+                self._publish_states()
+                self._t_pub = now
+                return
             self._lockstep_advance(timed_out=True)
 
     def _lockstep_advance(self, timed_out: bool) -> None:
@@ -480,7 +491,10 @@ class SimBridge(GraspNode):
     def _publish_diagnostics(self) -> None:
         # a lockstep timeout stays WARN for the report window in which it happened
         if self.mode == "lockstep" and self._started and not self._done:
-            if self._win_timeouts == 0 and self._status_level == WARN:
+            never = [g for g in self.groups if g not in self._answered]
+            if never:
+                self.set_status(WARN, f"lockstep: waiting for the first efforts of {never}")
+            elif self._win_timeouts == 0 and self._status_level == WARN:
                 self.set_status(OK, "lockstep: stepping")
             self._win_timeouts = 0
         super()._publish_diagnostics()

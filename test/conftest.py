@@ -6,8 +6,11 @@ import pytest
 import ros_harness
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture
 def observer():
+    """An in-test rclpy node, new for every test: messages and publishers of one test never leak
+    into the next (a stale publisher on /left/effort_command made a later simulator start early;
+    stale /sim/object_pose messages were mistaken for the next test's)."""
     obs = ros_harness.Observer()
     yield obs
     obs.close()

@@ -62,3 +62,13 @@ def test_every_executable_answers_help(exe):
                        text=True, timeout=60)
     assert r.returncode == 0, r.stderr
     assert "usage" in r.stdout.lower()
+
+
+def test_launch_file_is_valid_python_that_builds_the_tree_from_the_params_file():
+    """launch/launch_ros are not installable here, so the launch file is checked for syntax and
+    that it reads the same process list bringup uses."""
+    import py_compile
+    src = REPO / "launch" / "hand.launch.py"
+    py_compile.compile(str(src), doraise=True)
+    text = src.read_text()
+    assert "generate_launch_description" in text and '["bringup"]["ros__parameters"]["processes"]' in text

@@ -255,14 +255,34 @@ def test_lockstep_waits_for_both_efforts_and_steps_once_per_reply(nodes, observe
 
 
 def test_lockstep_timeout_steps_with_previous_efforts_and_warns(nodes, observer):
+    """A controller that never answered has not gone silent: the bridge re-publishes the same t_k
+    and does not step. Once every leaf has answered, a silence longer than lockstep_timeout makes
+    it step with the previous efforts and WARN."""
     observer.subscribe("/diagnostics", DiagnosticArray)
     observer.clear("/diagnostics")
-    r = _Responder(observer, ["left", "right"], None)            # never answers (enabled=False)
+    key = _mjcf_key("grasp")
+    q_ref = {"left": np.array(key[0:2]), "right": np.array(key[2:4])}
+    r = _Responder(observer, ["left", "right"], q_ref)          # not answering yet (enabled=False)
     p = nodes("sim_bridge", params={"mode": "lockstep", "lockstep_timeout": 0.2, "start_delay": 0.2,
                                     "diagnostics_period": 0.2})
-    observer.wait_for(lambda: len(r.received("left")) >= 3, 20, "three states without efforts", [p])
-    stamps = [_ns(m.header.stamp) for m in r.received("left")]
-    assert all(b - a == DT_NS for a, b in zip(stamps, stamps[1:]))
+    observer.wait_for(lambda: len(r.received("left")) >= 3, 20, "the first state, re-published", [p])
+    stamps = {_ns(m.header.stamp) for m in r.received("left")}
+    assert len(stamps) == 1, f"stepped without any effort ever received: {sorted(stamps)}"
+
+    def waiting():
+        st, _ = _bridge_status(observer)
+        return st is not None and st.level == b"\x01" and "waiting for the first efforts" in st.message
+    observer.wait_for(waiting, 10, "WARN 'waiting for the first efforts'", [p])
+    # answer, then fall silent: now the timeout steps
+    with r.lock:
+        r.enabled = True
+    observer.wait_for(lambda: len({_ns(m.header.stamp) for m in r.received("left")}) >= 20, 30, "20 steps", [p])
+    with r.lock:
+        r.enabled = False
+    n0 = len(r.received("left"))
+    observer.wait_for(lambda: len(r.received("left")) >= n0 + 3, 20, "three states without efforts", [p])
+    later = [_ns(m.header.stamp) for m in r.received("left")[n0 - 1:]]
+    assert all(b - a == DT_NS for a, b in zip(later, later[1:])), "timeout steps must advance by dt"
 
     def warned():
         st, vals = _bridge_status(observer)
