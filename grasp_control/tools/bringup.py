@@ -107,6 +107,7 @@ class Summary:
         be = QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT)
         self.poses, self.desired, self.margins, self.estimates = deque(), deque(), [], deque()
         self.diag = {}
+        self.rate_windows: dict[str, dict[str, list[float]]] = {}
         n = self.node
         n.create_subscription(PoseStamped, "/sim/object_pose", self._pose, be)
         n.create_subscription(ExpectedState, "/hand/desired", self._des, be)
@@ -161,7 +162,11 @@ class Summary:
 
     def _diag(self, m):
         for s in m.status:
-            self.diag[s.name] = {kv.key: kv.value for kv in s.values} | {"_level": s.level, "_message": s.message}
+            kv = {kv.key: kv.value for kv in s.values}
+            self.diag[s.name] = kv | {"_level": s.level, "_message": s.message}
+            for k, v in kv.items():      # achieved rates of the windows in which the level ticked
+                if k.endswith("achieved_rate_hz") and float(v) > 0:
+                    self.rate_windows.setdefault(s.name, {}).setdefault(k.split(".")[0], []).append(float(v))
 
     def report(self) -> dict:
         out = {}
@@ -186,11 +191,9 @@ class Summary:
                            angle_error_max_rad=float(ea.max()), samples=int(ep.size))
         if self.margins:
             out["min_cone_margin_N"] = float(min(self.margins))
-        rates = {}
+        import statistics
+        rates = {name: {loop: statistics.median(v) for loop, v in r.items()} for name, r in self.rate_windows.items()}
         for name, kv in self.diag.items():
-            r = {k.split(".")[0]: float(v) for k, v in kv.items() if k.endswith("achieved_rate_hz")}
-            if r:
-                rates[name] = r
             if "real_time_factor" in kv:
                 out["real_time_factor"] = float(kv["real_time_factor"])
         out["achieved_rate_hz"] = rates
@@ -286,7 +289,7 @@ def _format(rep: dict) -> str:
     if "real_time_factor" in rep:
         L.append(f"  real-time factor: {rep['real_time_factor']:.2f}")
     for n, r in sorted(rep.get("achieved_rate_hz", {}).items()):
-        L.append(f"  {n}: " + ", ".join(f"{k} {v:.1f} Hz" for k, v in r.items()))
+        L.append(f"  {n}: " + ", ".join(f"{k} {v:.1f} Hz" for k, v in r.items()) + " (median over the reports)")
     for n, msg in sorted(rep.get("levels_status", {}).items()):
         L.append(f"  status {n}: {msg}")
     L.append(f"  wall time {rep['wall_time_s']:.1f} s, {rep['exit']}")
