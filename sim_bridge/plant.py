@@ -70,14 +70,15 @@ def _inactive(name: str, mu: float) -> ContactReading:
     return ContactReading(name, False, nan3, nan3.copy(), np.zeros(3), 0.0, 0.0, mu, 0.0, math.inf)
 
 
-def _parse_map(text: str, where: str) -> dict[str, tuple[str, ...]]:
-    """Parse ``"a:x,y;b:z"`` into ``{"a": ("x", "y"), "b": ("z",)}``."""
+def parse_custom_map(text: str, where: str, fn: str = "Plant") -> dict[str, tuple[str, ...]]:
+    """Parse the MJCF ``<custom><text>`` convention of the bundled models, ``"a:x,y;b:z"``, into
+    ``{"a": ("x", "y"), "b": ("z",)}``; a malformed entry raises ValueError naming ``fn``."""
     out: dict[str, tuple[str, ...]] = {}
     for item in filter(None, (s.strip() for s in text.split(";"))):
         key, sep, vals = item.partition(":")
         names = tuple(v.strip() for v in vals.split(",") if v.strip())
         if not sep or not key.strip() or not names:
-            raise ValueError(f"Plant: malformed custom text {where!r} entry {item!r}")
+            raise ValueError(f"{fn}: malformed custom text {where!r} entry {item!r}")
         out[key.strip()] = names
     return out
 
@@ -108,7 +109,7 @@ class Plant:
                      zip(m.actuator_trnid[:, 0], m.actuator_trntype) if t == int(mujoco.mjtTrn.mjTRN_JOINT)]
             groups_map = {"robot": tuple(names)} if names else {}
         else:
-            groups_map = _parse_map(groups_txt, "groups")
+            groups_map = parse_custom_map(groups_txt, "groups")
         self._groups: dict[str, tuple[str, ...]] = groups_map
         self._qadr: dict[str, np.ndarray] = {}
         self._vadr: dict[str, np.ndarray] = {}
@@ -136,7 +137,7 @@ class Plant:
         self._contacts: list[tuple[str, int, int]] = []
         ctxt = self._custom_text("contacts")
         if ctxt is not None:
-            for name, geoms in _parse_map(ctxt, "contacts").items():
+            for name, geoms in parse_custom_map(ctxt, "contacts").items():
                 if len(geoms) != 2:
                     raise ValueError(f"Plant: contact {name!r} needs 'finger_geom,object_geom', got {geoms}")
                 fg = self._id(_GEOM, geoms[0], f"contact {name!r}")

@@ -32,6 +32,7 @@ import numpy as np
 
 from grasp_control.arm.tree import FORCE_DIR, LAWS, ArmGains, ScaraArm, arm_leaf, build_tree
 from grasp_control.errors import SingularityError
+from grasp_control.results import ResultFiles
 from grasp_control.primitives.state import Expected, State
 from grasp_control.trajectories import Trajectory
 from sim_bridge import model_path
@@ -124,17 +125,11 @@ class WallTaskTrajectory(Trajectory):
 
 
 @dataclass
-class ArmRunResult:
+class ArmRunResult(ResultFiles):
     law: str
     metrics: dict
     trace: dict = field(repr=False)
     tree: str = ""
-
-    def write_json(self, path) -> None:
-        Path(path).write_text(json.dumps(self.metrics, indent=2, sort_keys=True) + "\n")
-
-    def write_trace(self, path) -> None:
-        np.savez_compressed(path, **self.trace)
 
 
 def _intervals(t, flag):

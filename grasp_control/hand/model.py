@@ -80,6 +80,7 @@ from grasp_control.mechanics.constrained import internal_force_basis
 from grasp_control.mechanics.contact import Contact, grasp_map
 from grasp_control.mechanics.dynamics import OpenChain
 from grasp_control.mechanics.rigid import skew
+from sim_bridge.plant import parse_custom_map
 
 __all__ = ["PlanarHand", "contacts_in_box"]
 
@@ -149,16 +150,8 @@ def _custom_text(mj: mujoco.MjModel, name: str) -> str | None:
 
 
 def _parse_map(text: str, fn: str, where: str) -> dict[str, tuple[str, ...]]:
-    """``"a:x,y;b:z"`` → {"a": ("x", "y"), "b": ("z",)} (the MJCF <custom> convention of
-    sim_bridge.plant)."""
-    out: dict[str, tuple[str, ...]] = {}
-    for item in filter(None, (s.strip() for s in text.split(";"))):
-        key, sep, vals = item.partition(":")
-        names = tuple(v.strip() for v in vals.split(",") if v.strip())
-        if not sep or not key.strip() or not names:
-            raise ValueError(f"{fn}: malformed <custom> text {where!r} entry {item!r}")
-        out[key.strip()] = names
-    return out
+    """The MJCF <custom> convention of sim_bridge.plant (one parser for both)."""
+    return parse_custom_map(text, where, fn)
 
 
 def _id(mj, kind, name: str, fn: str, what: str) -> int:

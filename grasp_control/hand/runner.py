@@ -26,6 +26,7 @@ import mujoco
 import numpy as np
 
 from grasp_control.hand.model import PlanarHand
+from grasp_control.results import ResultFiles
 from grasp_control.hand.tree import HIERARCHIES, HandGains, build_tree, finger_leaf
 from grasp_control.primitives.state import Expected, State
 from grasp_control.trajectories import Hold, MinJerkMove, Sinusoid, Trajectory
@@ -53,18 +54,12 @@ def make_hand_trajectory(kind: str, x0, *, lift=0.02, rotate_deg=10.0, t0=0.5, d
 
 
 @dataclass
-class RunResult:
+class RunResult(ResultFiles):
     hierarchy: str
     trajectory: str
     metrics: dict
     trace: dict = field(repr=False)
     tree: str = ""
-
-    def write_json(self, path) -> None:
-        Path(path).write_text(json.dumps(self.metrics, indent=2, sort_keys=True) + "\n")
-
-    def write_trace(self, path) -> None:
-        np.savez_compressed(path, **self.trace)
 
 
 def _slip_velocities(plant: Plant, m: mujoco.MjModel, d: mujoco.MjData, box_body: int, finger_bodies: dict,
