@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import statistics
 import subprocess
 import sys
 import textwrap
@@ -47,7 +46,7 @@ def floor_latency(obs, n=2000):
     from sensor_msgs.msg import JointState
     p = subprocess.Popen([sys.executable, "-c", PING], env={**os.environ, **H.ROS_ENV}, preexec_fn=H._child_setup)
     q = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-    got = obs.subscribe("/bench/pong", JointState, qos=q)
+    obs.subscribe("/bench/pong", JointState, qos=q)
     pub = obs.publisher("/bench/ping", JointState, q)
     obs.wait_for(lambda: obs.node.count_subscribers("/bench/ping") > 0 and obs.node.count_publishers("/bench/pong") > 0, 30, "echo")
     time.sleep(1.0)
@@ -104,7 +103,7 @@ def main():
         recv["eff"].setdefault(round(m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec, 6), time.perf_counter())
     obs.node.create_subscription(JointState, "/left/joint_states", on_js, be)
     obs.node.create_subscription(JointState, "/left/effort_command", on_eff, be)
-    diags = obs.subscribe("/diagnostics", DiagnosticArray)
+    obs.subscribe("/diagnostics", DiagnosticArray)
     obs.subscribe("/sim/object_pose", PoseStamped)
     procs = start_tree("realtime", a.seconds, logdir)
     ps = {n: psutil.Process(p.pid) for n, p in procs.items()}

@@ -38,7 +38,7 @@ from sensor_msgs.msg import JointState
 
 from grasp_control.nodes.common import (BEST_EFFORT_1, OK, RELIABLE_10, WARN, ConfigError, GraspNode, Param,
                                         run_node)
-from grasp_control.nodes.msgs import BadMessage, _arr, _names
+from grasp_control.nodes.msgs import BadMessage, check_array, check_names
 from grasp_control.timing import RunningStats
 from grasp_control_msgs.msg import Contact, ContactArray
 from sim_bridge import model_path
@@ -203,10 +203,10 @@ class SimBridge(GraspNode):
     # ------------------------------------------------------------------ inputs
     def _parse_effort(self, group: str, msg: JointState) -> np.ndarray:
         names = self._names[group]
-        _names(msg.name, names, "name")
+        check_names(msg.name, names, "name")
         if len(msg.effort) == 0:
             raise BadMessage(f"field 'effort' is empty, expected {len(names)} values")
-        return _arr(msg.effort, len(names), "effort")
+        return check_array(msg.effort, len(names), "effort")
 
     def _on_effort(self, group: str, msg: JointState) -> None:
         topic = self._effort_topic[group]

@@ -20,7 +20,6 @@ for evaluation only (the controllers never see it).
 """
 from __future__ import annotations
 
-import json
 import math
 import sys
 import time

@@ -15,7 +15,6 @@ Reading them before the step gave the previous step's forces — at k = 0 those 
 """
 from __future__ import annotations
 
-import json
 import math
 import sys
 import time
@@ -29,7 +28,7 @@ from grasp_control.hand.model import PlanarHand
 from grasp_control.results import ResultFiles
 from grasp_control.hand.tree import HIERARCHIES, HandGains, build_tree, finger_leaf
 from grasp_control.primitives.state import Expected, State
-from grasp_control.trajectories import Hold, MinJerkMove, Sinusoid, Trajectory
+from grasp_control.trajectories import Hold, MinJerkMove, Trajectory
 from sim_bridge import model_path
 from sim_bridge.plant import Plant
 
@@ -62,7 +61,7 @@ class RunResult(ResultFiles):
     tree: str = ""
 
 
-def _slip_velocities(plant: Plant, m: mujoco.MjModel, d: mujoco.MjData, box_body: int, finger_bodies: dict,
+def _slip_velocities(m: mujoco.MjModel, d: mujoco.MjData, box_body: int, finger_bodies: dict,
                      readings) -> list[float]:
     """Tangential relative velocity (finger material point − box material point) at each active
     contact: the sliding speed (m/s) whose integral is the slip distance."""
@@ -152,7 +151,7 @@ def run_inprocess(hierarchy: str = "fig4.6", trajectory: str = "lift_rotate", du
         # exactly 0). Kinematics are still those of t_k, qvel is v_{k+1}: the semi-implicit step
         # moves q by dt·v_{k+1}, so dt·|v_t,k+1| is exactly the slip of this step.
         readings = plant.contacts()
-        slip += plant.dt * np.asarray(_slip_velocities(plant, m, d, box_body, finger_bodies, readings))
+        slip += plant.dt * np.asarray(_slip_velocities(m, d, box_body, finger_bodies, readings))
         if k % record_every == 0:
             rec["t"].append(t)
             rec["object_pose"].append(pose)

@@ -38,8 +38,8 @@ node to the fingers node (not done here; without it β = 0, the old behaviour).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Callable, Sequence
+from dataclasses import dataclass
+from typing import Sequence
 
 import numpy as np
 

@@ -34,8 +34,7 @@ import sys
 from grasp_control.arm.runner import PARAM_NAMES, WallGeometry, WallTaskTrajectory
 from grasp_control.arm.tree import ARM_JOINTS, LAWS, ArmGains, ScaraArm, build_tree
 from grasp_control.nodes.common import ConfigError, Param, run_node
-from grasp_control.nodes.hand_nodes import _with
-from grasp_control.nodes.level import LEVEL_PARAMS, LevelNode
+from grasp_control.nodes.level import LEVEL_PARAMS, LevelNode, with_defaults
 from grasp_control.nodes.proxies import JointLeafProxy
 from grasp_control.primitives.state import Expected
 from sim_bridge import model_path
@@ -44,7 +43,7 @@ __all__ = ["ArmControl", "ARM_PARAMS", "main"]
 
 _G = ArmGains()
 
-ARM_PARAMS = _with(LEVEL_PARAMS, rate=_G.rate, parent_rate=0.0) + [
+ARM_PARAMS = with_defaults(LEVEL_PARAMS, rate=_G.rate, parent_rate=0.0) + [
     Param("law", str, "hybrid_stiffness", "top controller: the hybrid stiffness/position law (eq. 3.21) "
           "or the Raibert–Craig hybrid force/position law", choices=LAWS),
     Param("model", str, "", "MJCF of the SCARA and wall (empty = the bundled sim_bridge/models/"

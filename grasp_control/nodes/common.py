@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import math
 import sys
-import time
 import traceback
 from dataclasses import dataclass
 from typing import Any, Callable, Sequence
@@ -295,6 +294,3 @@ def now_s(node: Node) -> float:
     """The node's clock (sim time under use_sim_time) in seconds."""
     return node.get_clock().now().nanoseconds * 1e-9
 
-
-def wall() -> float:
-    return time.perf_counter()

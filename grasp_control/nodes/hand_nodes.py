@@ -23,7 +23,7 @@ from grasp_control.hand.model import PlanarHand
 from grasp_control.hand.tree import (FINGERTIP_NAMES, HIERARCHIES, BoxAngle, HandGains, ct_level, ff_level,
                                      fingers_level, hand_level)
 from grasp_control.nodes.common import ConfigError, Param, run_node
-from grasp_control.nodes.level import LEVEL_PARAMS, LevelNode
+from grasp_control.nodes.level import LEVEL_PARAMS, LevelNode, with_defaults
 from grasp_control.nodes.proxies import JointLeafProxy, StateProxy
 from grasp_control.primitives import PD, control
 from grasp_control.primitives.state import Expected
@@ -42,15 +42,6 @@ def _hand(node) -> PlanarHand:
         raise ConfigError(f"parameter 'model' = {path!r}: {exc}") from None
 
 
-def _with(params, **defaults):
-    out = []
-    for p in params:
-        if p.name in defaults:
-            p = Param(p.name, p.type, defaults[p.name], p.description, p.range, p.choices, p.length)
-        out.append(p)
-    return out
-
-
 def _leaf(node, hand: PlanarHand, side: str) -> JointLeafProxy:
     return JointLeafProxy(node, side, hand.finger_joint_names(side),
                           M=lambda s: hand.M_finger(side, s.x), C=lambda s: hand.C_finger(side, s.x, s.xd),
@@ -60,7 +51,7 @@ def _leaf(node, hand: PlanarHand, side: str) -> JointLeafProxy:
 # ----------------------------------------------------------------------------- pd_finger
 # a child must wait longer than its parent before holding, so that the level whose own parent
 # died is the one that holds (and answers its children)
-PD_PARAMS = _with(LEVEL_PARAMS, rate=_G.pd_rate, parent_rate=_G.ff_rate, parent_timeout=1.0) + [
+PD_PARAMS = with_defaults(LEVEL_PARAMS, rate=_G.pd_rate, parent_rate=_G.ff_rate, parent_timeout=1.0) + [
     Param("side", str, Param.REQUIRED, "which finger", choices=("left", "right")),
     MODEL,
     Param("Kp", float, _G.pd_Kp, "joint stiffness K_p (N·m/rad) of the PD law", range=(1e-9, 1e4)),
@@ -85,7 +76,7 @@ class PdFinger(LevelNode):
 
 
 # ----------------------------------------------------------------------------- ff_fingers
-FF_PARAMS = _with(LEVEL_PARAMS, rate=_G.ff_rate, parent_rate=_G.ct_rate, parent_timeout=0.5) + [MODEL]
+FF_PARAMS = with_defaults(LEVEL_PARAMS, rate=_G.ff_rate, parent_rate=_G.ct_rate, parent_timeout=0.5) + [MODEL]
 
 
 class FFFingers(LevelNode):
@@ -106,7 +97,7 @@ class FFFingers(LevelNode):
 
 
 # ----------------------------------------------------------------------------- ct_hand
-CT_PARAMS = _with(LEVEL_PARAMS, rate=_G.ct_rate, parent_rate=0.0) + [
+CT_PARAMS = with_defaults(LEVEL_PARAMS, rate=_G.ct_rate, parent_rate=0.0) + [
     Param("hierarchy", str, "fig4.6", "which fingers sit below the hand", choices=HIERARCHIES),
     MODEL,
     Param("Kp", "float[]", list(_G.ct_Kp), "computed-torque K_p on (x, y, θ) (1/s²)", range=(1e-9, 1e6), length=3),

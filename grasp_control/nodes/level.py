@@ -16,7 +16,8 @@ message resumes normal operation.
 from __future__ import annotations
 
 import time
-from typing import Callable, Sequence
+from dataclasses import replace
+from typing import Sequence
 
 import numpy as np
 from grasp_control_msgs.msg import ExpectedState, RobotState
@@ -25,7 +26,7 @@ from grasp_control.nodes.common import ERROR, OK, WARN, ConfigError, GraspNode, 
 from grasp_control.nodes.msgs import BadMessage, expected_from_msg, state_to_msg
 from grasp_control.primitives.state import Expected
 
-__all__ = ["LevelNode", "LEVEL_PARAMS"]
+__all__ = ["LevelNode", "LEVEL_PARAMS", "with_defaults"]
 
 LEVEL_PARAMS = [
     Param("mode", str, "lockstep", "lockstep (wait for the parent's message at its due ticks: "
@@ -41,6 +42,11 @@ LEVEL_PARAMS = [
     Param("state_topic", str, "~/state", "where this level's rd() is published (up the tree)"),
     Param("expected_topic", str, "~/expected", "where this level's wr() arrives from its parent"),
 ]
+
+
+def with_defaults(params: Sequence[Param], **defaults) -> list[Param]:
+    """The parameter list with other defaults for the named parameters (e.g. a level's rate)."""
+    return [replace(p, default=defaults[p.name]) if p.name in defaults else p for p in params]
 
 
 def _on_grid(t: float, rate: float) -> bool:
@@ -88,9 +94,6 @@ class LevelNode(GraspNode):
     # ------------------------------------------------------------------ to implement
     def build(self):  # pragma: no cover - interface
         raise NotImplementedError
-
-    def expected_names(self) -> Sequence[str]:
-        return self.root.names
 
     # ------------------------------------------------------------------ daughters' states
     def attach_daughters(self, daughters: Sequence) -> None:
@@ -225,7 +228,6 @@ class LevelNode(GraspNode):
         except ValueError as exc:
             self.get_logger().error(f"tick at t={t:.4f} failed: {exc}", throttle_duration_sec=1.0)
             self.set_status(ERROR, f"tick failed: {exc}")
-        self.after_tick(t)
         self.ticks += 1
         w1 = time.perf_counter()
         if self.lockstep:   # periodicity in sim time (wall-clock lateness means nothing in lockstep)
@@ -233,9 +235,6 @@ class LevelNode(GraspNode):
             self.wall_stats.tick(w0, w1)
         else:
             self.stats.tick(w0, w1)
-
-    def after_tick(self, t: float) -> None:
-        """Hook for subclasses (e.g. the top node publishes /hand/state)."""
 
     def extra_diagnostics(self):
         extra = []

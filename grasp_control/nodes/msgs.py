@@ -12,7 +12,7 @@ from grasp_control_msgs.msg import ExpectedState, RobotState
 
 from grasp_control.primitives.state import Expected, State
 
-__all__ = ["BadMessage", "ReceivedState", "expected_from_msg", "expected_to_msg", "state_from_msg",
+__all__ = ["BadMessage", "check_array", "check_names", "ReceivedState", "expected_from_msg", "expected_to_msg", "state_from_msg",
            "state_to_msg", "stamp_to_s", "s_to_stamp"]
 
 
@@ -29,7 +29,7 @@ def s_to_stamp(t: float, stamp) -> None:
     stamp.sec, stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
 
 
-def _arr(values, n: int | None, field: str, allow_empty: bool = True) -> np.ndarray | None:
+def check_array(values, n: int | None, field: str, allow_empty: bool = True) -> np.ndarray | None:
     a = np.asarray(values, dtype=float)
     if a.size == 0 and allow_empty:
         return None
@@ -40,7 +40,7 @@ def _arr(values, n: int | None, field: str, allow_empty: bool = True) -> np.ndar
     return a
 
 
-def _names(got: Sequence[str], expected: Sequence[str] | None, field: str) -> list[str]:
+def check_names(got: Sequence[str], expected: Sequence[str] | None, field: str) -> list[str]:
     got = list(got)
     if expected is not None and got != list(expected):
         unknown = [g for g in got if g not in expected]
@@ -55,13 +55,13 @@ def expected_from_msg(msg: ExpectedState, names: Sequence[str] | None, n_interna
     n = len(names) if names is not None else len(msg.name)
     return Expected(
         t=stamp_to_s(msg.header.stamp),
-        x=_arr(msg.position, n, "position"),
-        xd=_arr(msg.velocity, n, "velocity"),
-        xdd=_arr(msg.acceleration, n, "acceleration"),
-        F=_arr(msg.force, n, "force"),
-        Fi=_arr(msg.internal_force, n_internal_force, "internal_force"),
-        xdi=_arr(msg.internal_velocity, n_internal_velocity, "internal_velocity"),
-        names=_names(msg.name, names, "name"),
+        x=check_array(msg.position, n, "position"),
+        xd=check_array(msg.velocity, n, "velocity"),
+        xdd=check_array(msg.acceleration, n, "acceleration"),
+        F=check_array(msg.force, n, "force"),
+        Fi=check_array(msg.internal_force, n_internal_force, "internal_force"),
+        xdi=check_array(msg.internal_velocity, n_internal_velocity, "internal_velocity"),
+        names=check_names(msg.name, names, "name"),
     )
 
 
@@ -88,16 +88,16 @@ class ReceivedState(State):
 
 def state_from_msg(msg: RobotState, names: Sequence[str] | None) -> ReceivedState:
     n = len(names) if names is not None else len(msg.name)
-    x = _arr(msg.position, n, "position", allow_empty=False)
-    xd = _arr(msg.velocity, n, "velocity", allow_empty=False)
+    x = check_array(msg.position, n, "position", allow_empty=False)
+    xd = check_array(msg.velocity, n, "velocity", allow_empty=False)
     d = int(msg.dynamics_dim)
-    s = ReceivedState(stamp_to_s(msg.header.stamp), x, xd, _arr(msg.acceleration, n, "acceleration"),
-                      _arr(msg.force, n, "force"), _arr(msg.internal_force, None, "internal_force"),
-                      _arr(msg.internal_velocity, None, "internal_velocity"), _names(msg.name, names, "name"))
+    s = ReceivedState(stamp_to_s(msg.header.stamp), x, xd, check_array(msg.acceleration, n, "acceleration"),
+                      check_array(msg.force, n, "force"), check_array(msg.internal_force, None, "internal_force"),
+                      check_array(msg.internal_velocity, None, "internal_velocity"), check_names(msg.name, names, "name"))
     if len(msg.mass_matrix):
-        s.M = _arr(msg.mass_matrix, d * d, "mass_matrix").reshape(d, d)
-        s.C = _arr(msg.coriolis_matrix, d * d, "coriolis_matrix").reshape(d, d)
-        s.N = _arr(msg.gravity_force, d, "gravity_force")
+        s.M = check_array(msg.mass_matrix, d * d, "mass_matrix").reshape(d, d)
+        s.C = check_array(msg.coriolis_matrix, d * d, "coriolis_matrix").reshape(d, d)
+        s.N = check_array(msg.gravity_force, d, "gravity_force")
     return s
 
 

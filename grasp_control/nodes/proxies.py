@@ -21,7 +21,8 @@ import numpy as np
 from grasp_control_msgs.msg import ExpectedState, RobotState
 from sensor_msgs.msg import JointState
 
-from grasp_control.nodes.msgs import BadMessage, expected_to_msg, s_to_stamp, state_from_msg, stamp_to_s
+from grasp_control.nodes.msgs import (BadMessage, check_array, check_names, expected_to_msg, s_to_stamp,
+                                      state_from_msg, stamp_to_s)
 from grasp_control.primitives.robot import Robot
 from grasp_control.primitives.state import Expected, State
 
@@ -110,14 +111,9 @@ class JointLeafProxy(_Proxy):
     def _cb(self, msg: JointState) -> None:
         n = self.n
         try:
-            if list(msg.name) != self.names:
-                raise BadMessage(f"field 'name' is {list(msg.name)}; expected {self.names}")
-            x = np.asarray(msg.position, dtype=float)
-            xd = np.asarray(msg.velocity, dtype=float)
-            if x.shape != (n,) or xd.shape != (n,):
-                raise BadMessage(f"position/velocity have lengths {x.size}/{xd.size}, expected {n}")
-            if not (np.all(np.isfinite(x)) and np.all(np.isfinite(xd))):
-                raise BadMessage("position or velocity contains NaN or Inf")
+            check_names(msg.name, self.names, "name")
+            x = check_array(msg.position, n, "position", allow_empty=False)
+            xd = check_array(msg.velocity, n, "velocity", allow_empty=False)
             tau = np.asarray(msg.effort, dtype=float)
             F = tau if tau.shape == (n,) and np.all(np.isfinite(tau)) else None
         except BadMessage as exc:

@@ -26,13 +26,12 @@ whose ``rd()`` is the latest state message from another process and whose ``wr()
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Sequence
+from typing import Sequence
 
 import numpy as np
 
 from grasp_control.errors import DimensionError, SingularityError
-from grasp_control.mechanics.constrained import (block_diag_dynamics, constrained_dynamics,
-                                                 internal_force_basis, joint_torques, COND_MAX)
+from grasp_control.mechanics.constrained import internal_force_basis, joint_torques, COND_MAX
 from grasp_control.mechanics.redundancy import null_space_rows
 from grasp_control.primitives.state import Expected, State
 

@@ -26,7 +26,6 @@ data; :func:`repair` rebuilds ``metadata.yaml`` and rewrites a truncated file co
 from __future__ import annotations
 
 import heapq
-import io
 import json
 import os
 import re
