@@ -11,7 +11,7 @@ Run:  .venv/bin/python benchmarks/bench_tree.py [--n 2000] [--profile]
   eq. 3.13; the same squeeze choice; τ = Jᵀ(G⁺F + HᵀF_i), eq. 3.12), including the box-pose
   bookkeeping by integration (eq. 4.20).
 
-Prints µs per tick (best of 5 × n) and the ratios; goal: tree ≤ 2× monolithic.
+Prints µs per tick (best of 7 interleaved repetitions × n) and the ratios; goal: tree ≤ 2× monolithic.
 ``--profile``: cProfile of the Fig. 4.6 tick, top 15 by cumulative/total time.
 """
 from __future__ import annotations
@@ -162,16 +162,22 @@ class Monolithic:
         return t
 
 
-def main(n: int, profile: bool) -> None:
-    res = {}
-    for h in ("fig4.6", "ct_top"):
-        tick, _ = make_tree(h)
-        res[h] = best_us(tick, n)
-        print(f"  tree {h:<8s} tick (all levels due)   {res[h]:9.1f} µs")
+def main(n: int, profile: bool, repeat: int = 7) -> None:
     path = model_path("planar_hand.xml")
     plant = Plant(path, keyframe="grasp")
     mono = Monolithic(plant, PlanarHand.from_mjcf(path), HandGains())
-    res["mono"] = best_us(mono.tick, n)
+    cands = {h: make_tree(h)[0] for h in ("fig4.6", "ct_top")}
+    cands["mono"] = mono.tick
+    # interleaved repetitions (A B C A B C ...), best of each: a load change on this shared
+    # machine then hits every candidate alike instead of biasing the ratio
+    res = {k: math.inf for k in cands}
+    for k, fn in cands.items():
+        fn()
+    for _ in range(repeat):
+        for k, fn in cands.items():
+            res[k] = min(res[k], best_us(fn, n, repeat=1))
+    for h in ("fig4.6", "ct_top"):
+        print(f"  tree {h:<8s} tick (all levels due)   {res[h]:9.1f} µs")
     print(f"  monolithic computed torque            {res['mono']:9.1f} µs")
     for h in ("fig4.6", "ct_top"):
         print(f"  ratio tree {h} / monolithic: {res[h] / res['mono']:.2f} (goal ≤ 2)")

@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from grasp_control.checks import finite, vector as _vec
 from grasp_control.errors import DimensionError
 
 __all__ = [
@@ -45,22 +46,12 @@ _SYM_TOL = 1e-9
 # ----------------------------------------------------------------------------------------------
 # input helpers
 # ----------------------------------------------------------------------------------------------
-def _vec(a, n: int | None, func: str, what: str) -> np.ndarray:
-    a = np.asarray(a, dtype=float)
-    if a.ndim != 1 or (n is not None and a.shape[0] != n):
-        want = f"({n},)" if n is not None else "1-D"
-        raise DimensionError(f"{func}: {what} must have shape {want}, got {a.shape}")
-    if not np.isfinite(a).all():
-        raise ValueError(f"{func}: {what} contains NaN or Inf")
-    return a
-
-
 def _square(A, n: int | None, func: str, what: str) -> np.ndarray:
     A = np.asarray(A, dtype=float)
     if A.ndim != 2 or A.shape[0] != A.shape[1] or (n is not None and A.shape[0] != n):
         want = f"({n}, {n})" if n is not None else "square"
         raise DimensionError(f"{func}: {what} must be {want}, got shape {A.shape}")
-    if not np.isfinite(A).all():
+    if not finite(A):
         raise ValueError(f"{func}: {what} contains NaN or Inf")
     return A
 

@@ -74,12 +74,12 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from grasp_control.checks import vector as _vec
 from grasp_control.control.internal_force import ConeSpec
 from grasp_control.errors import DimensionError, SingularityError
 from grasp_control.mechanics.constrained import internal_force_basis
 from grasp_control.mechanics.contact import Contact, grasp_map
 from grasp_control.mechanics.dynamics import OpenChain
-from grasp_control.mechanics.rigid import skew
 from sim_bridge.plant import parse_custom_map
 
 __all__ = ["PlanarHand", "contacts_in_box"]
@@ -95,18 +95,6 @@ _Z = np.array([0.0, 0.0, 1.0])
 
 
 # ----------------------------------------------------------------------------- helpers
-def _vec(x, n: int, fn: str, name: str) -> np.ndarray:
-    try:
-        a = np.asarray(x, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{fn}: {name} must be a numeric array of shape ({n},)") from None
-    if a.shape != (n,):
-        raise DimensionError(f"{fn}: {name} must have shape ({n},), got {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"{fn}: {name} contains NaN or Inf")
-    return a
-
-
 def _scalar(x, fn: str, name: str) -> float:
     try:
         v = float(x)
@@ -356,7 +344,9 @@ class PlanarHand:
 
     def _e(self, i: int, box_theta: float) -> np.ndarray:
         """Inward normal e_i = −R(β) n_i (the direction the finger pushes), world, (2,)."""
-        return -(_rot(box_theta) @ self.n_box[i])
+        c, s = math.cos(box_theta), math.sin(box_theta)
+        n = self.n_box[i]
+        return np.array([s * n[1] - c * n[0], -s * n[0] - c * n[1]])
 
     def box_pose_from_qpos(self, q_box) -> np.ndarray:
         """x_b = (x, y, θ) of the box origin from MuJoCo's box qpos (slide x, slide y, hinge)."""
@@ -398,20 +388,20 @@ class PlanarHand:
         """2×2 inertia matrix M_l or M_r (eq. 3.1) of one finger at its angles θ (2,)."""
         fn = "PlanarHand.M_finger"
         _, F = self._finger(side, fn)
-        return F.chain.M(_vec(theta, 2, fn, "theta"))
+        return F.chain.M(_vec(theta, 2, fn, "theta"), check=False)
 
     def C_finger(self, side: str, theta, thetadot) -> np.ndarray:
         """2×2 Coriolis matrix C_l or C_r (eq. 3.2; Ṁ − 2C skew) of one finger."""
         fn = "PlanarHand.C_finger"
         _, F = self._finger(side, fn)
-        return F.chain.C(_vec(theta, 2, fn, "theta"), _vec(thetadot, 2, fn, "thetadot"))
+        return F.chain.C(_vec(theta, 2, fn, "theta"), _vec(thetadot, 2, fn, "thetadot"), check=False)
 
     def N_finger(self, side: str, theta) -> np.ndarray:
         """(2,) gravity torques N_l or N_r the motors must supply (eq. 3.3; no joint friction
         in this model)."""
         fn = "PlanarHand.N_finger"
         _, F = self._finger(side, fn)
-        return F.chain.N(_vec(theta, 2, fn, "theta"))
+        return F.chain.N(_vec(theta, 2, fn, "theta"), check=False)
 
     # ------------------------------------------------------------------ finger kinematics
     def tip_centres(self, theta) -> np.ndarray:
@@ -428,13 +418,16 @@ class PlanarHand:
         b = _scalar(box_theta, fn, "box_theta")
         out = np.empty(4)
         for i, F in enumerate(self._fingers):
-            out[2 * i:2 * i + 2] = F.chain.fk(th[2 * i:2 * i + 2], F.tip)[:2, 3] + F.radius * self._e(i, b)
+            out[2 * i:2 * i + 2] = F.chain.placement_and_jacobian(th[2 * i:2 * i + 2], F.tip, check=False)[0][:2] \
+                + F.radius * self._e(i, b)
         return out
 
     def _J_side(self, i: int, F: _Finger, q: np.ndarray, b: float) -> np.ndarray:
-        p = np.zeros(3)
-        p[:2] = F.chain.fk(q, F.tip)[:2, 3] + F.radius * self._e(i, b)
-        return F.chain.jacobian(q, F.tip, point=p)[:2]
+        # material point at r e_i from the tip centre: v_p = v_o + ω × r e_i (eq. 2.18), planar
+        # rows: [J_x − r e_y J_ω ; J_y + r e_x J_ω]
+        J6 = F.chain.placement_and_jacobian(q, F.tip, check=False)[1]
+        e = F.radius * self._e(i, b)
+        return np.array([J6[0] - e[1] * J6[5], J6[1] + e[0] * J6[5]])
 
     def J_finger(self, side: str, theta, box_theta: float = 0.0) -> np.ndarray:
         """2×2 linear Jacobian of one finger's material point at its contact point (θ (2,))."""
@@ -467,12 +460,13 @@ class PlanarHand:
         out = np.zeros((4, 4))
         for i, F in enumerate(self._fingers):
             q, v = th[2 * i:2 * i + 2], thd[2 * i:2 * i + 2]
-            dJ = F.chain.jacobian_dot(q, v, F.tip)
-            Jw = F.chain.jacobian(q, F.tip)[3:]
-            e = np.zeros(3)
-            e[:2] = F.radius * self._e(i, b)
-            edot = np.array([-bd * e[1], bd * e[0], 0.0])         # β̇ ẑ × e
-            out[2 * i:2 * i + 2, 2 * i:2 * i + 2] = (dJ[:3] - skew(e) @ dJ[3:] - skew(edot) @ Jw)[:2]
+            dJ = F.chain.jacobian_dot(q, v, F.tip, check=False)
+            Jwz = F.chain.placement_and_jacobian(q, F.tip, check=False)[1][5]
+            ex, ey = F.radius * self._e(i, b)
+            edx, edy = -bd * ey, bd * ex                           # ė = β̇ ẑ × e
+            # planar rows of −S(e) J̇_ω − S(ė) J_ω (e, ė in the plane: only the ω_z row acts)
+            out[2 * i, 2 * i:2 * i + 2] = dJ[0] - ey * dJ[5] - edy * Jwz
+            out[2 * i + 1, 2 * i:2 * i + 2] = dJ[1] + ex * dJ[5] + edx * Jwz
         return out
 
     def finger_ik(self, side: str, p_contact, elbow_sign_from=None, box_theta: float = 0.0
@@ -495,6 +489,11 @@ class PlanarHand:
             if ref.shape == (4,):
                 ref = ref[2 * i:2 * i + 2]
             ref = _vec(ref, 2, fn, "elbow_sign_from")
+        return self._finger_ik(i, F, p, ref, b, fn)
+
+    def _finger_ik(self, i: int, F: _Finger, p: np.ndarray, ref: np.ndarray, b: float, fn: str) -> np.ndarray:
+        """:meth:`finger_ik` on validated inputs (p (2,), ref (2,), β)."""
+        side = F.name
         c = p - F.radius * self._e(i, b) - F.base         # tip centre relative to the base
         D2 = float(c @ c)
         cg = (D2 - F.l1 ** 2 - F.l2 ** 2) / (2.0 * F.l1 * F.l2)
@@ -516,9 +515,13 @@ class PlanarHand:
         fn = "PlanarHand.f_inv"
         xf = _vec(x_f, 4, fn, "x_f")
         ref = None if elbow_sign_from is None else _vec(elbow_sign_from, 4, fn, "elbow_sign_from")
-        return np.concatenate([self.finger_ik(F.name, xf[2 * i:2 * i + 2],
-                                              None if ref is None else ref[2 * i:2 * i + 2], box_theta)
-                               for i, F in enumerate(self._fingers)])
+        b = _scalar(box_theta, fn, "box_theta")
+        if ref is None:
+            ref = self._theta0
+        out = np.empty(4)
+        for i, F in enumerate(self._fingers):
+            out[2 * i:2 * i + 2] = self._finger_ik(i, F, xf[2 * i:2 * i + 2], ref[2 * i:2 * i + 2], b, fn)
+        return out
 
     # ------------------------------------------------------------------ box dynamics
     def _box_q(self, x_b, fn):

@@ -36,10 +36,11 @@ from typing import Sequence
 import numpy as np
 import scipy.linalg as sla
 
+from grasp_control.checks import matrix, vector
 from grasp_control.errors import DimensionError, SingularityError
 
 __all__ = ["ConstrainedDynamics", "constrained_dynamics", "block_diag_dynamics", "object_force",
-           "internal_force_basis", "align_rows", "joint_torques", "split_forces",
+           "internal_force_basis", "align_rows", "joint_torques", "joint_torques_unchecked", "inverse_checked", "split_forces",
            "cartesian_dynamics", "surface_following_dynamics", "COND_MAX"]
 
 #: Largest condition number of J (or of GGᵀ) accepted as "invertible".
@@ -48,27 +49,11 @@ COND_MAX = 1e12
 
 # ----------------------------------------------------------------------------- input checks
 def _mat(a, what: str, fn: str, shape: tuple | None = None) -> np.ndarray:
-    a = np.asarray(a, dtype=float)
-    if a.ndim != 2:
-        raise DimensionError(f"{fn}: {what} must be a 2-D matrix, got shape {a.shape}")
-    if shape is not None:
-        for k, (got, want) in enumerate(zip(a.shape, shape)):
-            if want is not None and got != want:
-                raise DimensionError(f"{fn}: {what} must have shape "
-                                     f"{tuple('*' if s is None else s for s in shape)}, "
-                                     f"got {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"{fn}: {what} contains NaN or Inf")
-    return a
+    return matrix(a, fn, what, shape)
 
 
 def _vecn(a, n: int, what: str, fn: str) -> np.ndarray:
-    a = np.asarray(a, dtype=float)
-    if a.shape != (n,):
-        raise DimensionError(f"{fn}: {what} must have shape ({n},), got {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"{fn}: {what} contains NaN or Inf")
-    return a
+    return vector(a, n, fn, what)
 
 
 def _check_invertible(J: np.ndarray, fn: str, what: str = "J") -> None:
@@ -80,6 +65,21 @@ def _check_invertible(J: np.ndarray, fn: str, what: str = "J") -> None:
     c = np.linalg.cond(J) if J.size else 1.0
     if not np.isfinite(c) or c > COND_MAX:
         raise SingularityError(f"{fn}: {what} is singular (cond {c:.3g} > {COND_MAX:.0e})")
+
+
+def inverse_checked(A: np.ndarray, fn: str, what: str = "J", cond_max: float = COND_MAX) -> np.ndarray:
+    """A⁻¹ of a square A whose 1-norm condition number ‖A‖₁‖A⁻¹‖₁ is at most ``cond_max``
+    (within a factor n of the 2-norm one, without an SVD: this runs every control tick);
+    SingularityError naming ``fn`` and ``what`` otherwise. For A = G Gᵀ pass COND_MAX² — it
+    squares G's condition number."""
+    try:
+        Ainv = np.linalg.inv(A)
+    except np.linalg.LinAlgError:
+        raise SingularityError(f"{fn}: {what} is singular") from None
+    c = np.abs(A).sum(axis=0).max() * np.abs(Ainv).sum(axis=0).max()
+    if not (c <= cond_max):          # also catches NaN
+        raise SingularityError(f"{fn}: {what} is singular (1-norm cond {c:.3g} > {cond_max:.0e})")
+    return Ainv
 
 
 def _full_row_rank(G: np.ndarray, fn: str, what: str = "G") -> None:
@@ -282,11 +282,19 @@ def joint_torques(J, G, F_e, F_i=None, H=None) -> np.ndarray:
     J = _mat(J, "J", fn, (m, None))
     F_e = _vecn(F_e, p, "F_e", fn)
     _full_row_rank(G, fn)
-    f = np.linalg.solve(G @ G.T, F_e)
-    f = G.T @ f                                                          # G⁺ F_e
     if F_i is not None:
         H = internal_force_basis(G) if H is None else _check_H(H, G, fn)
-        f = f + H.T @ _vecn(F_i, H.shape[0], "F_i", fn)
+        F_i = _vecn(F_i, H.shape[0], "F_i", fn)
+    return joint_torques_unchecked(J, G.T @ np.linalg.inv(G @ G.T), F_e, F_i, H)
+
+
+def joint_torques_unchecked(J: np.ndarray, G_pinv: np.ndarray, F_e: np.ndarray, F_i=None, H=None) -> np.ndarray:
+    """Eq. 3.9 for inputs already validated (the per-tick path of ATTACH, which checks J, G and
+    H once per tick when it evaluates the constraint): τ = Jᵀ(G⁺F_e + HᵀF_i), G⁺ = Gᵀ(GGᵀ)⁻¹
+    given."""
+    f = G_pinv @ F_e
+    if F_i is not None:
+        f = f + H.T @ F_i
     return J.T @ f
 
 

@@ -13,10 +13,11 @@ rigidly attached to the frame) in world axes — the finger velocity used in eq.
 """
 from __future__ import annotations
 
-import math
 import os
 import numpy as np
 import pinocchio as pin
+
+from grasp_control.checks import vector
 
 __all__ = ["OpenChain"]
 
@@ -57,20 +58,20 @@ class OpenChain:
         self._has_damping = bool(np.any(self._damping != 0.0))
         if tip_frame is None:
             tip_frame = self.frame_names[-1]
+        self._frame_ids: dict[str, int] = {}
         self._tip_id = self._frame_id(tip_frame, "OpenChain")
         self.tip_frame = tip_frame
         self.mj_qpos_adr: np.ndarray | None = None
         self.mj_dof_adr: np.ndarray | None = None
+        self._pj_key: tuple | None = None       # memo of placement_and_jacobian (last q)
+        self._pj_val: tuple | None = None
 
     # ------------------------------------------------------------------ validation
     def _vec(self, x, n: int, fn: str, name: str) -> np.ndarray:
-        x = np.asarray(x, dtype=float)
-        if x.shape != (n,):
-            raise ValueError(f"OpenChain.{fn}: {name} must have shape ({n},), got {x.shape}")
-        if not math.isfinite(x.sum()):  # NaN/Inf propagate through the sum
-            raise ValueError(f"OpenChain.{fn}: {name} contains NaN or Inf")
-        return x
+        return vector(x, n, f"OpenChain.{fn}", name)
 
+    # ``check=False`` on the per-tick methods skips these when the caller has validated q and
+    # v already (e.g. PlanarHand, which checks θ once at its own entry point).
     def _q(self, q, fn):
         return self._vec(q, self.nq, fn, "q")
 
@@ -80,37 +81,44 @@ class OpenChain:
     def _frame_id(self, frame, fn) -> int:
         if frame is None:
             return self._tip_id
-        if not isinstance(frame, str) or not self.model.existFrame(frame):
-            raise ValueError(f"{fn}: unknown frame {frame!r}; known frames: {self.frame_names}")
-        return int(self.model.getFrameId(frame))
+        fid = self._frame_ids.get(frame) if isinstance(frame, str) else None
+        if fid is None:
+            if not isinstance(frame, str) or not self.model.existFrame(frame):
+                raise ValueError(f"{fn}: unknown frame {frame!r}; known frames: {self.frame_names}")
+            fid = self._frame_ids[frame] = int(self.model.getFrameId(frame))
+        return fid
 
     # ------------------------------------------------------------------ dynamics
-    def M(self, q) -> np.ndarray:
+    def M(self, q, *, check: bool = True) -> np.ndarray:
         """Inertia matrix M(θ) (eq. 3.1), nv×nv, symmetric positive definite (Thm 3.1).
 
         ``pin.crba`` (includes ``model.armature`` on the diagonal), symmetrised."""
-        q = self._q(q, "M")
+        if check:
+            q = self._q(q, "M")
         M = np.array(pin.crba(self.model, self.data, q))
         M += M.T
         M *= 0.5
         return M
 
-    def C(self, q, v) -> np.ndarray:
+    def C(self, q, v, *, check: bool = True) -> np.ndarray:
         """Coriolis/centrifugal matrix C(θ, θ̇) of eq. 3.2 (``pin.computeCoriolisMatrix``);
         C θ̇ are the velocity terms of eq. 3.3 and Ṁ − 2C is skew-symmetric (Thm 3.1)."""
-        q, v = self._q(q, "C"), self._v(v, "C")
+        if check:
+            q, v = self._q(q, "C"), self._v(v, "C")
         return np.array(pin.computeCoriolisMatrix(self.model, self.data, q, v))
 
-    def N(self, q, v=None) -> np.ndarray:
+    def N(self, q, v=None, *, check: bool = True) -> np.ndarray:
         """N(θ, θ̇) of eq. 3.3: gravity ∂V/∂θ plus viscous joint damping ``model.damping ⊙ θ̇``.
 
         The damping term (MuJoCo's ``dof_damping``, i.e. −qfrc_damper) is added only when the
         model has nonzero damping and ``v`` is given; ``N(q)`` is gravity alone. Coulomb
         friction (``model.friction``, MuJoCo's frictionloss) is not part of N."""
-        q = self._q(q, "N")
+        if check:
+            q = self._q(q, "N")
         g = np.array(pin.computeGeneralizedGravity(self.model, self.data, q))
         if v is not None:
-            v = self._v(v, "N")
+            if check:
+                v = self._v(v, "N")
             if self._has_damping:
                 g += self._damping * v
         return g
@@ -131,6 +139,25 @@ class OpenChain:
     def _point(self, point, fn):
         return None if point is None else self._vec(point, 3, fn, "point")
 
+    def placement_and_jacobian(self, q, frame: str | None = None, *, check: bool = True
+                               ) -> tuple[np.ndarray, np.ndarray]:
+        """(p (3,), J (6×nv)): world position of the origin of ``frame`` (default: the tip
+        frame) and its world-aligned Jacobian (ṗ, ω) = J v, from ONE ``pin.computeFrameJacobian``
+        (which also places the frame). Memoised for the last (q, frame): a control tick asks for
+        the contact point, J and J̇ at the same θ, and this is where those share their work.
+        The returned arrays are read-only."""
+        if check:
+            q = self._q(q, "placement_and_jacobian")
+        fid = self._frame_id(frame, "OpenChain.placement_and_jacobian")
+        key = (fid, q.tobytes())
+        if key != self._pj_key:
+            J = np.array(pin.computeFrameJacobian(self.model, self.data, q, fid, _LWA))
+            p = np.array(self.data.oMf[fid].translation)
+            J.setflags(write=False)
+            p.setflags(write=False)
+            self._pj_key, self._pj_val = key, (p, J)
+        return self._pj_val
+
     def jacobian(self, q, frame: str | None = None, point=None) -> np.ndarray:
         """World-aligned Jacobian (6×nv): J v = (ṗ, ω) of the origin of ``frame``, or of the
         point rigidly attached to the frame whose world position at q is ``point``
@@ -143,10 +170,11 @@ class OpenChain:
             J[:3] -= pin.skew(p - self.data.oMf[fid].translation) @ J[3:]
         return J
 
-    def jacobian_dot(self, q, v, frame: str | None = None, point=None) -> np.ndarray:
+    def jacobian_dot(self, q, v, frame: str | None = None, point=None, *, check: bool = True) -> np.ndarray:
         """J̇(q, v) = d/dt J(q(t)) along q̇ = v for the same frame/point as :meth:`jacobian`
         (the point moves with the frame), so that the frame/point acceleration is J a + J̇ v."""
-        q, v = self._q(q, "jacobian_dot"), self._v(v, "jacobian_dot")
+        if check:
+            q, v = self._q(q, "jacobian_dot"), self._v(v, "jacobian_dot")
         fid = self._frame_id(frame, "OpenChain.jacobian_dot")
         p = self._point(point, "jacobian_dot")
         pin.computeJointJacobiansTimeVariation(self.model, self.data, q, v)

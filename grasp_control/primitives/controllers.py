@@ -21,7 +21,24 @@ from grasp_control.primitives.state import Expected
 __all__ = ["Controller", "ComputedTorque", "FeedForward", "PD", "HybridStiffness", "RaibertCraig"]
 
 
+_GAIN_CACHE: dict = {}
+
+
 def _mat(K, n: int) -> np.ndarray:
+    """A gain as an n×n matrix (scalar → K I, vector → diag K). Memoised per (gain object, n):
+    the gains are fixed at construction (validated by :mod:`laws`), the controllers ask every
+    tick. The returned matrix must not be modified."""
+    key = (id(K), n)
+    hit = _GAIN_CACHE.get(key)
+    if hit is not None and hit[0] is K:
+        return hit[1]
+    M = _mat_uncached(K, n)
+    M.setflags(write=False)
+    _GAIN_CACHE[key] = (K, M)
+    return M
+
+
+def _mat_uncached(K, n: int) -> np.ndarray:
     K = np.asarray(K, dtype=float)
     if K.size == 1:
         return float(K.reshape(())) * np.eye(n)
@@ -124,7 +141,7 @@ class ComputedTorque(Controller):
         if ni:
             xdi = s.xdi if s.xdi is not None else np.zeros(ni)
             xdi_des = np.zeros(ni) if xdi_d is None else xdi_d
-            Kvi = _mat(self.Kv_internal if self.Kv_internal is not None else np.mean(np.diag(Kv)), ni)
+            Kvi = _mat_uncached(self.Kv_internal if self.Kv_internal is not None else np.mean(np.diag(Kv)), ni)
             acc = np.concatenate([xdd_e, Kvi @ (xdi_des - xdi)])          # eq. 4.22
             vel = np.concatenate([s.xd, xdi])
             xdi_e = xdi_des

@@ -30,8 +30,10 @@ from typing import Sequence
 
 import numpy as np
 
+from grasp_control.checks import finite, matrix
 from grasp_control.errors import DimensionError, SingularityError
-from grasp_control.mechanics.constrained import internal_force_basis, joint_torques, COND_MAX
+from grasp_control.mechanics.constrained import (COND_MAX, internal_force_basis, inverse_checked,
+                                                 joint_torques_unchecked)
 from grasp_control.mechanics.redundancy import null_space_rows
 from grasp_control.primitives.state import Expected, State
 
@@ -54,7 +56,7 @@ def _finite_vec(a, n, who, what):
     a = np.asarray(a, dtype=float).reshape(-1)
     if n is not None and a.shape[0] != n:
         raise DimensionError(f"{who}: {what} has length {a.shape[0]}, expected {n}")
-    if not np.all(np.isfinite(a)):
+    if not finite(a):
         raise ValueError(f"{who}: {what} contains NaN or Inf")
     return a
 
@@ -73,16 +75,19 @@ class Robot:
         self.internal_velocity_names = list(internal_velocity_names)
         self.children = list(children)
         self._cache: dict = {}
+        self._n = len(self.names)
+        self._dyn_dim = self._n + len(self.internal_velocity_names)
 
-    # ---- sizes
+    # ---- sizes (fixed at construction; read every tick)
     @property
     def n(self) -> int:
-        return len(self.names)
+        """Number of external coordinates."""
+        return self._n
 
     @property
     def dyn_dim(self) -> int:
         """Dimension of M, C, N: external plus internal-motion coordinates (eq. 4.15)."""
-        return self.n + len(self.internal_velocity_names)
+        return self._dyn_dim
 
     @property
     def compensated(self) -> bool:
@@ -104,7 +109,10 @@ class Robot:
         return v
 
     def rd(self) -> State:
-        return self._cached("rd", self._rd)
+        v = self._cache.get("rd")
+        if v is None:
+            v = self._cache["rd"] = self._rd()
+        return v
 
     def M(self):
         return self._cached("M", self._M)
@@ -376,7 +384,13 @@ class AttachedRobot(Robot):
         if self.n_internal_force == 0:
             return np.zeros((0, G.shape[1]))
         if self._Hf is not None:
-            H = np.asarray(self._Hf(q), dtype=float)
+            H = matrix(self._Hf(q), f"ATTACH({self.name})", "H(q)", (self.n_internal_force, G.shape[1]))
+            k = H.shape[0]
+            err_o = np.abs(H @ H.T - np.eye(k)).max()
+            err_n = np.abs(G @ H.T).max()
+            if err_o > 1e-8 or err_n > 1e-8 * max(1.0, np.abs(G).max()):
+                raise PrimitiveError(f"ATTACH({self.name}): H(q) must have orthonormal rows spanning N(G) "
+                                     f"(eq. 4.11): |HHᵀ − I| = {err_o:.2g}, |GHᵀ| = {err_n:.2g}")
         else:
             H = internal_force_basis(G, reference=self._H_prev)
         self._H_prev = H
@@ -428,12 +442,16 @@ class AttachedRobot(Robot):
             Jbar = np.vstack([J, K])
         else:
             K, Jbar = None, J
-        cond = 1.0 if (self._Jf is None and K is None) else np.linalg.cond(Jbar)   # J = I: no SVD
-        if not np.isfinite(cond) or cond > COND_MAX:
-            raise SingularityError(f"{who}: J is singular at the current configuration (cond {cond:.3g})")
-        # external velocity, eq. 4.20: ẋ = (G Gᵀ)⁻¹ G J θ̇ ; internal, eq. 4.21: ẋ_i = K θ̇
-        Jtd = J @ thetad
-        xd = np.linalg.solve(G @ G.T, G @ Jtd)
+        # J̄⁻¹ (None: J = I) and G⁺ = Gᵀ(GGᵀ)⁻¹ (None: G = I), each checked for singularity once
+        # per tick here; the per-tick users (xd, 𝒜, 𝒜̇, F, τ) then need no further check or solve
+        Jinv = None if (self._Jf is None and K is None) else inverse_checked(Jbar, who, "J")
+        if self._Gf is None:
+            Gpinv = None
+            xd = J @ thetad if self._Jf is not None else thetad.copy()
+        else:
+            Gpinv = G.T @ inverse_checked(G @ G.T, who, "G Gᵀ", COND_MAX ** 2)
+            # external velocity, eq. 4.20: ẋ = (G Gᵀ)⁻¹ G J θ̇ = G⁺ᵀ J θ̇ ; internal, eq. 4.21: ẋ_i = K θ̇
+            xd = Gpinv.T @ (J @ thetad)
         if self._hf is None:
             if self._int_dt > 0.0:      # corrector: trapezoid of the previous and the new ẋ
                 self._x_int = self._x_int + 0.5 * self._int_dt * (self._xd_int + xd)
@@ -443,22 +461,25 @@ class AttachedRobot(Robot):
         qd = Config(thetad, xd)
         Jdot, Gdot = self._Jdot(q, qd), self._Gdot(q, qd)
         p, r = self.n, self.n_redundant
-        Gbar = np.zeros((p + r, self.m + r))      # Ḡᵀ = diag(Gᵀ, I), eq. 4.16
-        Gbar[:p, :self.m] = G
-        Gbar[p:, self.m:] = np.eye(r)
-        Gbardot = np.zeros_like(Gbar)
-        Gbardot[:p, :self.m] = Gdot
-        if K is not None:
+        if r:
+            Gbar = np.zeros((p + r, self.m + r))      # Ḡᵀ = diag(Gᵀ, I), eq. 4.16
+            Gbar[:p, :self.m] = G
+            Gbar[p:, self.m:] = np.eye(r)
+            Gbardot = np.zeros_like(Gbar)
+            Gbardot[:p, :self.m] = Gdot
             Kdot = self._dir_deriv(lambda qq: null_space_rows(self._J(qq), reference=K), q, qd)
             Jbardot = np.vstack([Jdot, Kdot])
         else:
-            Jbardot = Jdot
-        A = np.linalg.solve(Jbar, Gbar.T)                              # 𝒜 = J̄⁻¹Ḡᵀ (4.3, 4.16)
-        Adot = np.linalg.solve(Jbar, Gbardot.T - Jbardot @ A)          # d/dt(J̄⁻¹Ḡᵀ)
+            Gbar, Gbardot, Jbardot = G, Gdot, Jdot
+        if Jinv is None:                                               # J̄ = I
+            A, Adot = Gbar.T.copy(), Gbardot.T - Jbardot @ Gbar.T
+        else:
+            A = Jinv @ Gbar.T                                          # 𝒜 = J̄⁻¹Ḡᵀ (4.3, 4.16)
+            Adot = Jinv @ (Gbardot.T - Jbardot @ A)                    # d/dt(J̄⁻¹Ḡᵀ)
         H = self._H(q, G)
         return dict(st=st, theta=theta, thetad=thetad, x=x, xd=xd, xdi=(K @ thetad) if K is not None else None,
                     J=J, G=G, Jdot=Jdot, Gdot=Gdot, H=H, K=K, A=A, Adot=Adot, Jbar=Jbar, Gbar=Gbar,
-                    Jbardot=Jbardot, Gbardot=Gbardot, q=q)
+                    Jbardot=Jbardot, Gbardot=Gbardot, q=q, Jinv=Jinv, Gpinv=Gpinv)
 
     # ---- rd (eqs. 4.7, 4.14, 4.19-4.21)
     def _rd(self) -> State:
@@ -470,7 +491,10 @@ class AttachedRobot(Robot):
         if all(s.F is not None for s in st):
             tau = np.concatenate([s.F for s in st])
             # F = G J⁻ᵀ τ (4.13); internal: H J⁻ᵀ τ and the daughters' internal forces (4.14)
-            lam = np.linalg.lstsq(k["J"].T, tau, rcond=None)[0]
+            if self.n_redundant:         # J is m×n: the least-squares λ of Jᵀλ = τ
+                lam = np.linalg.lstsq(k["J"].T, tau, rcond=None)[0]
+            else:                        # λ = J⁻ᵀτ
+                lam = tau if k["Jinv"] is None else k["Jinv"].T @ tau
             F = k["G"] @ lam
             parts = [k["H"] @ lam] + [s.Fi for s in st if s.Fi is not None]
             Fi = np.concatenate(parts) if parts else None
@@ -482,34 +506,38 @@ class AttachedRobot(Robot):
         def compute():
             k = self.kin()
             d_r = [(r.M(), r.C(), r.N(), r.dyn_dim) for r in self.robots]
-            blocks = []
-            for M, C, N, d in d_r:
-                z = np.zeros((d, d))
-                blocks.append((z if M is None else M, z if C is None else C, np.zeros(d) if N is None else N))
-            MR, CR, NR = _stack_dynamics(blocks)
-            # the daughters' internal-motion coordinates pass through unchanged (eq. 4.15): order
-            # θ_R = (external of each daughter, internal of each daughter)
-            perm = self._theta_permutation()
-            MR, CR, NR = MR[np.ix_(perm, perm)], CR[np.ix_(perm, perm)], NR[perm]
-            ne = self.n_theta
-            ni2 = MR.shape[0] - ne
-            A_full, Ad_full = _block_diag2(k["A"], np.eye(ni2)), _block_diag2(k["Adot"], np.zeros((ni2, ni2)))
             d = self.dyn_dim
+            Mt, Ct, Nt = np.zeros((d, d)), np.zeros((d, d)), np.zeros(d)
+            if any(M is not None or C is not None or N is not None for M, C, N, _ in d_r):
+                blocks = []
+                for M, C, N, dr in d_r:
+                    z = np.zeros((dr, dr))
+                    blocks.append((z if M is None else M, z if C is None else C, np.zeros(dr) if N is None else N))
+                MR, CR, NR = _stack_dynamics(blocks)
+                # the daughters' internal-motion coordinates pass through unchanged (eq. 4.15):
+                # order θ_R = (external of each daughter, internal of each daughter)
+                ni2 = MR.shape[0] - self.n_theta
+                if ni2:
+                    perm = self._theta_permutation()
+                    MR, CR, NR = MR[np.ix_(perm, perm)], CR[np.ix_(perm, perm)], NR[perm]
+                    A_full = _block_diag2(k["A"], np.eye(ni2))
+                    Ad_full = _block_diag2(k["Adot"], np.zeros((ni2, ni2)))
+                else:       # no internal motions below: the permutation is the identity
+                    A_full, Ad_full = k["A"], k["Adot"]
+                AtM = A_full.T @ MR
+                Mt = AtM @ A_full                                   # eq. 4.4
+                Ct = A_full.T @ CR @ A_full + AtM @ Ad_full         # eq. 4.5
+                Nt = A_full.T @ NR                                  # eq. 4.6
+            # else: every daughter is compensated (M = C = N = 0 seen from here): only the payload
             if self.payload is not None:
                 Mp, Cp, Np = self.payload.M(), self.payload.C(), self.payload.N()
-            else:
-                Mp = Cp = Np = None
-            Mt = A_full.T @ MR @ A_full
-            Ct = A_full.T @ CR @ A_full + A_full.T @ MR @ Ad_full
-            Nt = A_full.T @ NR
-            pz = self.n
-            if Mp is not None:
-                Mt[:pz, :pz] += Mp
-            if Cp is not None:
-                Ct[:pz, :pz] += Cp
-            if Np is not None:
-                Nt[:pz] += Np
-            assert Mt.shape == (d, d)
+                pz = self.n
+                if Mp is not None:
+                    Mt[:pz, :pz] += Mp
+                if Cp is not None:
+                    Ct[:pz, :pz] += Cp
+                if Np is not None:
+                    Nt[:pz] += Np
             return Mt, Ct, Nt
         return self._cached("dyn", compute)
 
@@ -563,14 +591,19 @@ class AttachedRobot(Robot):
         F_ext = e.F
         if e.F is not None:
             F_all = _finite_vec(e.F, None, who, "F_e")
+            F_ext = F_all
             if F_all.shape[0] == self.dyn_dim and self.dyn_dim != p:
                 F_ext, Fx1, Fx2 = F_all[:p], F_all[p:p + r], F_all[p + r:]
             elif F_all.shape[0] != p:
                 raise DimensionError(f"{who}: F_e has length {F_all.shape[0]}, expected {p} (external) "
                                      f"or {self.dyn_dim} (external + internal motions)")
         if F_ext is not None or Fi1 is not None:
-            F_e = np.zeros(p) if F_ext is None else _finite_vec(F_ext, p, who, "F_e")
-            tau_e = joint_torques(k["J"], k["G"], F_e, Fi1, k["H"] if Fi1 is not None else None)  # eq. 4.12
+            F_e = np.zeros(p) if F_ext is None else F_ext          # validated above (F_all)
+            if Fi1 is not None:
+                Fi1 = _finite_vec(Fi1, nf1, who, "F_i")
+            Gp = k["G"].T if k["Gpinv"] is None else k["Gpinv"]
+            tau_e = joint_torques_unchecked(k["J"], Gp, F_e, Fi1, k["H"])    # eq. 4.12
+
             if Fx1 is not None and r:
                 tau_e = tau_e + k["K"].T @ Fx1
         s, svi, sfi = self._split, self._splitvi, self._splitfi
