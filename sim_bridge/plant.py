@@ -18,6 +18,8 @@ model file is the single source of truth:
     body reported by :meth:`Plant.object_pose` (planar pose x, y, theta).
 ``<text name="tool" data="tool_tip"/>``
     site reported by :meth:`Plant.tool_pose`.
+``<text name="wall" data="wall_geom"/>``
+    the surface a scenario may remove mid-run (:meth:`Plant.remove_wall`, :class:`WallRelease`).
 
 Timing convention (MuJoCo's): after :meth:`step`, ``qpos``/``qvel`` are the new state, while
 contacts and their forces are those that acted during the last step (detected at the state at
@@ -32,7 +34,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-__all__ = ["ContactReading", "Plant"]
+__all__ = ["ContactReading", "Plant", "WallRelease"]
 
 _JOINT = mujoco.mjtObj.mjOBJ_JOINT
 _GEOM = mujoco.mjtObj.mjOBJ_GEOM
@@ -153,6 +155,10 @@ class Plant:
         self._object = None if obj is None else self._id(_BODY, obj.strip(), "object")
         tool = self._custom_text("tool")
         self._tool = None if tool is None else self._id(_SITE, tool.strip(), "tool")
+        wall = self._custom_text("wall")
+        self._wall = None if wall is None else self._id(_GEOM, wall.strip(), "wall")
+        if self._wall is not None:      # the collision bits a reset restores
+            self._wall_bits = (int(m.geom_contype[self._wall]), int(m.geom_conaffinity[self._wall]))
 
         self._f6 = np.zeros(6)
         self._wrench_steps_left: int | None = None
@@ -265,6 +271,8 @@ class Plant:
         d.qfrc_applied[:] = 0.0
         d.xfrc_applied[:] = 0.0
         self._wrench_steps_left = None
+        if self._wall is not None:
+            m.geom_contype[self._wall], m.geom_conaffinity[self._wall] = self._wall_bits
         mujoco.mj_forward(m, d)
         self._kin_stale = False
 
@@ -362,6 +370,28 @@ class Plant:
             return 0.0
         return float(max(m.geom_friction[g1, 0], m.geom_friction[g2, 0]))
 
+    # ------------------------------------------------------------------ the wall
+    @property
+    def wall(self) -> str | None:
+        """Name of the removable surface geom (``<custom><text name="wall">``), or None."""
+        return None if self._wall is None else mujoco.mj_id2name(self.model, _GEOM, self._wall)
+
+    @property
+    def wall_present(self) -> bool:
+        """True while the wall collides (False after :meth:`remove_wall`; a model without a wall: False)."""
+        if self._wall is None:
+            return False
+        return bool(self.model.geom_contype[self._wall] or self.model.geom_conaffinity[self._wall])
+
+    def remove_wall(self) -> None:
+        """The surface ends: the wall geom's collisions are disabled (contype = conaffinity = 0),
+        so from the next step on no contact with it is detected and it exerts no force. The
+        geom stays in the model (and in renderings). :meth:`reset` puts the wall back."""
+        if self._wall is None:
+            raise ValueError("Plant.remove_wall: the model declares no <custom><text name='wall'>")
+        self.model.geom_contype[self._wall] = 0
+        self.model.geom_conaffinity[self._wall] = 0
+
     # ------------------------------------------------------------- disturbances
     def set_object_wrench(self, force, torque) -> None:
         """Apply a world-frame wrench (force at the object's COM, torque) until cleared.
@@ -402,3 +432,52 @@ class Plant:
         else:
             w[3:] = t
         self.data.xfrc_applied[self._object] = w
+
+
+class WallRelease:
+    """Remove the plant's wall at the sim time ``release_time`` (s; None = never): the §3.6
+    experiment's "contact is lost" with the surface gone, for the in-process runner and the
+    bridge node alike.
+
+    Call :meth:`before_step` before every step: at the first state t_k >= ``release_time`` − dt/2
+    it calls :meth:`Plant.remove_wall`, so the step from t_k on is the first without the wall;
+    ``released_at`` is that t_k and ``present`` says whether the step about to be taken has
+    the wall. :meth:`moved_since_release` is the tool's |y − y(released_at)| (m), what the
+    bridge's run-away guard watches.
+    """
+
+    def __init__(self, plant: Plant, release_time: float | None):
+        if release_time is not None:
+            release_time = float(release_time)
+            if not (math.isfinite(release_time) and release_time >= 0.0):
+                raise ValueError(f"WallRelease: release_time must be finite and >= 0 (or None), got {release_time}")
+            if plant.wall is None:
+                raise ValueError(f"WallRelease: release_time = {release_time} but the model "
+                                 f"{str(plant.model_path)!r} declares no <custom><text name='wall'>")
+        self.plant = plant
+        self.release_time = release_time
+        self.released_at: float | None = None
+        self._y0: float | None = None
+
+    @property
+    def present(self) -> bool:
+        return self.released_at is None
+
+    def before_step(self) -> bool:
+        """Remove the wall if it is due at the current state; True at the step it happens."""
+        p = self.plant
+        if self.released_at is not None or self.release_time is None or p.time < self.release_time - 0.5 * p.dt:
+            return False
+        p.remove_wall()
+        self.released_at = p.time
+        try:
+            self._y0 = float(p.tool_pose()[0][1])
+        except ValueError:               # no tool site: nothing to guard
+            self._y0 = None
+        return True
+
+    def moved_since_release(self) -> float:
+        """|y − y(released_at)| of the tool site (m); 0 before the release or without a tool."""
+        if self._y0 is None:
+            return 0.0
+        return abs(float(self.plant.tool_pose()[0][1]) - self._y0)

@@ -7,7 +7,8 @@ expected surface and K_p was chosen to achieve the desired force" (K_p = F_des/�
 surface is the unrotated one (y = const through the actual wall at the home x), so the actual
 penetration varies along x by tan 3°·(x − x₀) and contact breaks and re-forms.
 
-Optionally the wall is removed at ``release_time`` (its collisions disabled: the surface ends):
+Optionally the wall is removed at ``release_time`` (its collisions disabled: the surface ends;
+:class:`sim_bridge.plant.WallRelease`, the same code as the bridge node's ``wall_release_time``):
 the hybrid stiffness law then converges to the commanded path (Theorem 3.5), while the
 Raibert–Craig law accelerates away along y at ÿ = (M̃⁻¹)_yy F_d (§3.6: "the manipulator
 accelerates at a constant rate"). A run stops early (``metrics['stopped']``) when the tool
@@ -35,7 +36,7 @@ from grasp_control.results import ResultFiles
 from grasp_control.primitives.state import Expected, State
 from grasp_control.trajectories import Trajectory
 from sim_bridge import model_path
-from sim_bridge.plant import Plant
+from sim_bridge.plant import Plant, WallRelease
 
 __all__ = ["WallGeometry", "WallTaskTrajectory", "ArmRunResult", "run_experiment"]
 
@@ -170,13 +171,15 @@ def run_experiment(law: str = "hybrid_stiffness", duration: float = 10.0, *, amp
             raise ValueError(f"run_experiment: {nm} must be finite and > 0, got {v}")
     if not (math.isfinite(amplitude) and amplitude >= 0 and math.isfinite(frequency) and frequency > 0):
         raise ValueError(f"run_experiment: need amplitude >= 0 and frequency > 0, got {amplitude}, {frequency}")
+    if release_time is not None and not (math.isfinite(release_time) and release_time >= 0):
+        raise ValueError(f"run_experiment: release_time must be finite and >= 0 (or None), got {release_time}")
     gains = gains or ArmGains()
     path = model or model_path("scara_wall.xml")
     plant = Plant(path, keyframe="home")
     arm = ScaraArm.from_mjcf(path)
     m = plant.model
     wall = WallGeometry.from_model(m)
-    wall_id = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "wall_geom")
+    release = WallRelease(plant, release_time)
 
     def rd():
         q, v = plant.joint_state("arm")
@@ -201,16 +204,12 @@ def run_experiment(law: str = "hybrid_stiffness", duration: float = 10.0, *, amp
     n_steps = int(round(duration / plant.dt))
     rec = {k: [] for k in ("t", "tool", "tool_vel", "desired", "normal_force", "in_contact",
                            "commanded_force", "wall_y", "wall_present", "q")}
-    present = True
     stop_reason = None
     wall0 = time.perf_counter()
     last_print = wall0
     for k in range(n_steps):
         t = plant.time
-        if present and release_time is not None and t >= release_time - 0.5 * plant.dt:
-            m.geom_contype[wall_id] = 0                  # the surface ends: no more collisions
-            m.geom_conaffinity[wall_id] = 0
-            present = False
+        release.before_step()                            # the surface ends at release_time
         root.refresh()
         xd_, xdd_, xddd_ = traj.sample(t)
         root.wr(Expected(t, xd_, xdd_, xddd_, None, None, None, root.names))
@@ -231,7 +230,7 @@ def run_experiment(law: str = "hybrid_stiffness", duration: float = 10.0, *, amp
         rec["in_contact"].append(bool(c.active and c.f_n > 0.0))
         rec["commanded_force"].append(root.last_expected.F)
         rec["wall_y"].append(float(wall.center_y(pos[0])))
-        rec["wall_present"].append(present)
+        rec["wall_present"].append(release.present)
         if abs(pos[1] - y_cmd) > runaway_limit:
             stop_reason = f"|y - y_cmd| = {abs(pos[1] - y_cmd):.4f} m > runaway_limit at t = {t:.3f} s"
             break

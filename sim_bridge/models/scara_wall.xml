@@ -28,6 +28,8 @@
   controller only regulates the normal stiffness, so friction is not part of the model.
   solref/solimp are set on both geoms (mixed by solmix); time constant 5 ms > 2 dt.
   Only tool_geom and wall_geom collide (contype/conaffinity 2/1 and 1/2; links 0/0).
+  The custom text "wall" names the wall geom so that a run can remove it mid-run (its
+  collisions disabled: the sim_bridge parameter wall_release_time, the runner's release_time).
 
   Keyframe "home": tool-tip centre at (0.45, 0.15, 0.22), elbow bent (q2 = 96 deg), the
   tool sphere surface 5 mm from the wall along n.  Planar 2R IK:
@@ -41,6 +43,7 @@
     <text name="groups" data="arm:j1,j2,quill,roll"/>
     <text name="contacts" data="wall:tool_geom,wall_geom"/>
     <text name="tool" data="tool_tip"/>
+    <text name="wall" data="wall_geom"/>
   </custom>
 
   <default>
