@@ -16,6 +16,17 @@ and the lockstep protocol are those of docs/ARCHITECTURE.md, "The node network":
   until the next message (a zero wrench clears it).
 - ``/clock`` (rosgraph_msgs/Clock) at ``clock_rate`` Hz of sim time, best effort keep_last 1.
 
+Scenario ``scara`` (a model with a ``<custom><text name="wall">``): ``wall_release_time`` removes
+the wall at that sim time (its collisions disabled, :class:`sim_bridge.plant.WallRelease`, the
+code of the in-process runner's ``release_time``), and /diagnostics reports the wall —
+``wall_present``, ``wall_release_time``, and from the release on ``wall_released_at`` (the sim time
+t_k of the first step without it) — at every report and at once when it is removed, so a bag of
+the run says when contact became impossible. After the removal ``runaway_limit`` guards the run:
+once the tool has moved farther than that along y from where it was at the release (the
+Raibert–Craig law accelerating away, §3.6), the bridge ends the run as if its duration were over
+(summary on stdout, exit 0) and says why on stderr, in the summary line (``stopped=runaway``) and
+in a last /diagnostics report (WARN, key ``stopped``).
+
 Modes.  ``lockstep``: publish the states at t_k, step when efforts stamped t_k of every leaf
 have arrived (driven from the effort callbacks, so the executor is never blocked), or after
 ``lockstep_timeout`` wall seconds with the previous efforts (WARN).  ``realtime``: a daemon
@@ -32,6 +43,7 @@ import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
 from rosgraph_msgs.msg import Clock as ClockMsg
 from scipy.spatial.transform import Rotation
 from sensor_msgs.msg import JointState
@@ -42,7 +54,7 @@ from grasp_control.nodes.msgs import BadMessage, check_array, check_names
 from grasp_control.timing import RunningStats
 from grasp_control_msgs.msg import Contact, ContactArray
 from sim_bridge import model_path
-from sim_bridge.plant import Plant
+from sim_bridge.plant import Plant, WallRelease
 
 __all__ = ["SimBridge", "PARAMS", "SCENARIOS", "main"]
 
@@ -69,6 +81,11 @@ PARAMS = [
           "(Hz of sim time; above 1/dt = every step)", range=(0.1, 1e6)),
     Param("disturbance", "float[]", [], "object disturbance [t_start (s), duration (s), f_x (N), f_y (N), "
           "tau_z (N m)] in the world frame; empty = none"),
+    Param("wall_release_time", float, 0.0, "scenario scara: sim time (s) at which the wall is removed (its "
+          "collisions disabled: the surface ends, §3.6); 0 = never", range=(0.0, 1e9)),
+    Param("runaway_limit", float, 0.05, "after the wall's removal: end the run (exit 0, the reason on stderr "
+          "and /diagnostics) once the tool is farther than this (m) along y from where it was at the "
+          "removal; 0 = no guard", range=(0.0, 100.0)),
     Param("start_delay", float, 1.0, "wall seconds to wait before the first step; in lockstep also wait "
           "until every /<leaf>/effort_command has a publisher and every /<leaf>/joint_states a "
           "subscriber", range=(0.0, 600.0)),
@@ -123,6 +140,14 @@ class SimBridge(GraspNode):
         if self.scenario == "scara" and not self.has_tool:
             raise ConfigError(f"parameter 'model': scenario 'scara' needs a tool site (<custom><text name='tool'>) "
                               f"in {path}")
+        rel = p["wall_release_time"]
+        if rel > 0.0 and plant.wall is None:
+            raise ConfigError(f"parameter 'wall_release_time' = {rel}: the model {path} declares no wall to "
+                              f"remove (<custom><text name='wall'>; scenario 'scara')")
+        # the removable wall (scenario scara): reported on /diagnostics, removed at wall_release_time
+        self.wall = WallRelease(plant, rel if rel > 0.0 else None) if plant.wall is not None else None
+        self.stop_reason: str | None = None      # why the run ended before its duration
+        self._diag_gc = self.create_guard_condition(self._publish_diagnostics)
         dist = p["disturbance"]
         self._dist_step = None
         if dist:
@@ -259,9 +284,21 @@ class SimBridge(GraspNode):
         if self._dist_step is not None and self.k == self._dist_step:
             d = self.p["disturbance"]
             plant.apply_object_wrench(d[2:4], d[4], d[1])
+        wall = self.wall
+        if wall is not None and wall.before_step():
+            self.get_logger().info(f"wall removed at t = {wall.released_at:.6f} s")
+            self._diag_gc.trigger()      # report it now (in the executor thread), not at the next period
         plant.step()
         self.k += 1
         self._publish_periodic()
+        if wall is not None and not wall.present and self.stop_reason is None and self.p["runaway_limit"] > 0.0:
+            moved = wall.moved_since_release()
+            if moved > self.p["runaway_limit"]:
+                self.stop_reason = (f"runaway: the tool moved |y - y_release| = {moved:.4f} m > runaway_limit = "
+                                    f"{self.p['runaway_limit']} m at t = {self._stamp_ns() * 1e-9:.6f} s, "
+                                    f"{self._stamp_ns() * 1e-9 - wall.released_at:.3f} s after the wall's removal")
+                print(f"sim_bridge: {self.stop_reason}; ending the run", file=sys.stderr, flush=True)
+                self.set_status(WARN, f"ended early: {self.stop_reason}")
 
     def _publish_periodic(self) -> None:
         ns = None
@@ -329,7 +366,7 @@ class SimBridge(GraspNode):
         self._publish_states()
 
     def _end_reached(self) -> bool:
-        return self.duration_steps is not None and self.k >= self.duration_steps
+        return self.stop_reason is not None or (self.duration_steps is not None and self.k >= self.duration_steps)
 
     # ----------------------------------------------------------------- lockstep
     def _ready(self) -> bool:
@@ -453,6 +490,10 @@ class SimBridge(GraspNode):
                       f"lateness_mean_us={1e6 * self.deadline_lateness.mean:.1f}",
                       f"lateness_max_us={1e6 * (self.deadline_lateness.max if self.deadline_lateness.n else 0):.1f}",
                       f"overruns={self.overruns}"]
+        if self.wall is not None and self.wall.released_at is not None:
+            parts.append(f"wall_released_at={self.wall.released_at:.6f}s")
+        if self.stop_reason is not None:
+            parts.append("stopped=runaway")
         return "sim_bridge: done: " + " ".join(parts)
 
     def _finish(self) -> None:
@@ -462,6 +503,9 @@ class SimBridge(GraspNode):
         if self._wall_end is None:
             self._wall_end = time.perf_counter()
         print(self.summary_line(), flush=True)
+        if self.stop_reason is not None:
+            self._publish_diagnostics()          # the reason, for /diagnostics and the bag:
+            self._diag_pub.wait_for_all_acked(Duration(seconds=1.0))   # delivered before the shutdown
         rclpy.try_shutdown(context=self.context)   # ends the executor's spin: exit code 0
 
     def extra_diagnostics(self) -> list[tuple[str, str]]:
@@ -486,6 +530,15 @@ class SimBridge(GraspNode):
                      ("deadline_lateness_max_us", f"{1e6 * (dl.max if dl.n else 0.0):.6g}"),
                      ("overruns", str(self.overruns))]
             dl.reset()
+        w = self.wall
+        if w is not None:
+            vals += [("wall_present", "true" if w.present else "false"),
+                     ("wall_release_time", "never" if w.release_time is None else repr(w.release_time)),
+                     ("runaway_limit", repr(self.p["runaway_limit"]))]
+            if w.released_at is not None:
+                vals.append(("wall_released_at", repr(w.released_at)))
+        if self.stop_reason is not None:
+            vals.append(("stopped", self.stop_reason))
         return vals
 
     def _publish_diagnostics(self) -> None:
