@@ -4,7 +4,7 @@
 #   (approach to Delta past the expected surface, x sinusoid) is generated in arm_control from
 #   sim time, so lockstep runs are deterministic.
 # Start it with:  bringup params/arm_raibert_craig.yaml [--duration 10] [--mode lockstep|realtime] [--record BAG]
-# Fig. 3.2 from a bag:  arm_experiment --from-bag BAG --plot fig.png
+# Fig. 3.2 of both laws from their bags:  arm_experiment --from-bag HS_BAG RC_BAG --plot fig.png
 bringup:
   ros__parameters:
     processes: ["arm_control:arm_control", "sim_bridge:sim_bridge"]
@@ -15,6 +15,9 @@ sim_bridge:
     duration: 10.0
     clock_rate: 100.0
     contacts_rate: 1000.0      # ground truth every step: the force check needs the 1 ms trace
+    wall_release_time: 8.5     # the wall is removed (x at its minimum), as arm_experiment --release 8.5:
+                               # Raibert-Craig then accelerates away along y at (M~^-1)_yy F_d
+    runaway_limit: 0.05        # after the removal: end the run once |y - y_release| > 5 cm (exit 0, reason on stderr)
 arm_control:
   ros__parameters:
     law: raibert_craig

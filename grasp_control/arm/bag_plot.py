@@ -14,7 +14,11 @@ and plot (:func:`grasp_control.arm.plot.plot_fig_3_2`) apply:
 - ``/arm/joint_states`` (sensor_msgs/JointState, optional): θ, θ̇, giving the tool velocity
   ẋ = J(θ) θ̇ (without it: the finite difference of the pose);
 - ``/diagnostics``: the ``experiment.*`` values the ``arm_control`` node reports (law, K_p, K_v,
-  Δ, y_cmd, y_expected, wall slope and normal, ...).
+  Δ, y_cmd, y_expected, wall slope and normal, ...), and the wall as ``sim_bridge`` reports it
+  (``wall_present``, ``wall_release_time``, ``wall_released_at``: the sim time of the first step
+  without the wall when ``wall_release_time`` removed it; ``stopped``: why the bridge ended the
+  run early, e.g. the run-away guard). The trace's ``wall_present`` and ``params.release_time``
+  come from there: the controller does not know about the wall's removal.
 
 Messages are matched by their header stamps (sim time), not by log time. Pure: no rclpy.
 """
@@ -44,11 +48,14 @@ def _yaw(q) -> float:
     return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 
 
-def trace_from_bag(bag_dir, model=None, node: str = "/arm_control") -> dict:
+def trace_from_bag(bag_dir, model=None, node: str = "/arm_control", bridge: str = "/sim_bridge") -> dict:
     """The runner's trace (keys ``t``, ``tool``, ``tool_vel``, ``desired``, ``normal_force``,
-    ``in_contact``, ``wall_y``, ``wall_present``, ``q``, ``params``, plus ``law``) built from a
-    bag; ``model`` is the MJCF the simulator ran (default: the bundled scara_wall.xml), used for
-    the wall geometry and the Jacobian. BagError names what is missing."""
+    ``in_contact``, ``wall_y``, ``wall_present``, ``q``, ``params``, plus ``law`` and ``stopped``)
+    built from a bag; ``model`` is the MJCF the simulator ran (default: the bundled
+    scara_wall.xml), used for the wall geometry and the Jacobian; ``node`` and ``bridge`` are the
+    names of the control and simulator nodes on /diagnostics. ``params.release_time`` is the
+    bridge's ``wall_released_at`` (NaN when the wall stayed), ``wall_present`` is t < that, as
+    the runner's trace. BagError names what is missing."""
     import mujoco
     from sim_bridge import model_path
     reader = bagfmt.BagReader(bag_dir)
@@ -58,6 +65,7 @@ def trace_from_bag(bag_dir, model=None, node: str = "/arm_control") -> dict:
     store = bagfmt.make_typestore(reader.schemas)
     pose, contact, desired, joints = {}, {}, {}, {}
     experiment = None
+    sim = None                           # the bridge's latest report of the wall
     for m in reader.messages([t for t in TOPICS if t in reader.topics]):
         d = store.deserialize_cdr(m.data, m.type)
         if m.topic == "/sim/tool_pose":
@@ -78,6 +86,10 @@ def trace_from_bag(bag_dir, model=None, node: str = "/arm_control") -> dict:
                     kv = {k.key: k.value for k in s.values}
                     if "experiment.Kp" in kv:
                         experiment = kv
+                elif s.name == bridge:
+                    kv = {k.key: k.value for k in s.values}
+                    if "wall_present" in kv:
+                        sim = kv
     if experiment is None:
         raise BagError(f"trace_from_bag: no /diagnostics status of {node} with the experiment.* values in {bag_dir}")
     P = {}
@@ -86,6 +98,9 @@ def trace_from_bag(bag_dir, model=None, node: str = "/arm_control") -> dict:
             P[k] = float(experiment[f"experiment.{k}"])
         except (KeyError, ValueError):
             raise BagError(f"trace_from_bag: {node}'s diagnostics lack a numeric experiment.{k}") from None
+    if sim is None:
+        raise BagError(f"trace_from_bag: no /diagnostics status of {bridge} reporting the wall (wall_present) in "
+                       f"{bag_dir}")
     stamps = sorted(pose)
     dt_ns = int(round(P["dt"] * 1e9))
     # a row needs the pose, the desired at the same stamp and the contact force of the next step
@@ -105,10 +120,36 @@ def trace_from_bag(bag_dir, model=None, node: str = "/arm_control") -> dict:
         q = np.full((len(rows), 4), np.nan)
         tool_vel = np.gradient(tool, t, axis=0)
     fn = np.array([contact[k + dt_ns] for k in rows])
+    released = _wall_released_at(sim, bridge, float(t[-1]), P["dt"])
+    P["release_time"] = math.nan if released is None else released
+    present = np.ones(len(rows), bool) if released is None else t < released - 0.5 * P["dt"]
     return {"t": t, "tool": tool, "tool_vel": tool_vel, "desired": np.array([desired[k] for k in rows]),
             "normal_force": fn, "in_contact": fn > 0.0, "wall_y": wall.center_y(tool[:, 0]),
-            "wall_present": np.ones(len(rows), bool), "q": q,
-            "params": np.array([P[k] for k in PARAM_NAMES]), "law": experiment.get("experiment.law", "")}
+            "wall_present": present, "q": q,
+            "params": np.array([P[k] for k in PARAM_NAMES]), "law": experiment.get("experiment.law", ""),
+            "stopped": sim.get("stopped")}
+
+
+def _wall_released_at(sim: dict, bridge: str, t_end: float, dt: float) -> float | None:
+    """The sim time the bridge removed the wall at (None: it stayed), checked against its
+    configured ``wall_release_time``: a release due inside the bag but never reported means the
+    bag lost the report, not that the wall stayed."""
+    def num(key):
+        try:
+            return float(sim[key])
+        except (KeyError, ValueError):
+            raise BagError(f"trace_from_bag: {bridge}'s diagnostics have no numeric {key} "
+                           f"({key} = {sim.get(key)!r})") from None
+    if "wall_released_at" in sim:
+        return num("wall_released_at")
+    if sim.get("wall_present") != "true":
+        raise BagError(f"trace_from_bag: {bridge} reports wall_present = {sim.get('wall_present')!r} "
+                       f"without wall_released_at")
+    planned = sim.get("wall_release_time", "never")
+    if planned != "never" and num("wall_release_time") < t_end - 0.5 * dt:
+        raise BagError(f"trace_from_bag: {bridge} was to remove the wall at t = {planned} s, inside the bag "
+                       f"(t <= {t_end:.3f} s), but the bag has no report of the removal (wall_released_at)")
+    return None
 
 
 def metrics_from_bag(bag_dir, model=None, gains: ArmGains | None = None) -> tuple[dict, dict]:
@@ -120,6 +161,7 @@ def metrics_from_bag(bag_dir, model=None, gains: ArmGains | None = None) -> tupl
         path = model_path("scara_wall.xml")
     m = experiment_metrics(tr, tr["law"], ScaraArm.from_mjcf(path), gains or ArmGains())
     m["source_bag"] = str(bag_dir)
+    m["stopped"] = tr["stopped"]
     return tr, m
 
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from grasp_control.arm.runner import contact_mask, moving_average, params, predicted_normal_force
+from grasp_control.arm.runner import contact_mask, fit_runaway, moving_average, params, predicted_normal_force
 
 __all__ = ["plot_fig_3_2"]
 
@@ -99,6 +99,17 @@ def plot_fig_3_2(traces: dict, path, title: str | None = None) -> Path:
     if np.isfinite(rel):
         ax_y.annotate("wall removed", (rel, ax_y.get_ylim()[1]), xytext=(4, -12), textcoords="offset points",
                       fontsize=8)
+    if rc is not None and np.isfinite(params(rc)["release_time"]) and rc["t"][-1] > params(rc)["release_time"] + 0.1:
+        # the run-away leaves the panel within ~0.1 s: say where it went and how fast (§3.6)
+        rel_rc = params(rc)["release_time"]
+        a, _ = fit_runaway(rc, rel_rc)
+        k0 = int(np.searchsorted(rc["t"], rel_rc))
+        dy = 1e3 * (rc["tool"][-1, 1] - rc["tool"][k0, 1])
+        ax_y.annotate(f"Raibert–Craig accelerates away:\nÿ = {a:.3f} m/s² (fit),\n"
+                      f"+{dy:.0f} mm in {rc['t'][-1] - rel_rc:.2f} s",
+                      (rel_rc, ax_y.get_ylim()[1]), textcoords="offset points", fontsize=8, color=_RC, va="top",
+                      **(dict(xytext=(-6, -4), ha="right") if rel_rc > 0.5 * float(t_d[-1]) else
+                         dict(xytext=(6, -20), ha="left")))
     fig.suptitle(title or (f"SCARA-wall (GE-A4 stand-in, §3.6): wall rotated 3°, x sinusoid "
                            f"{1e3 * P['amplitude']:.0f} mm / {P['frequency']:g} Hz, K_p = {P['Kp']:.0f} N/m, "
                            f"F_des = {P['desired_force']:g} N"), fontsize=11)

@@ -2,10 +2,12 @@
 in one process against MuJoCo (SCARA stand-in, wall rotated 3 deg, x sinusoid).
 
     arm_experiment --law both --duration 10 --release 8.5 --json m.json --trace t.npz --plot fig.png
-    arm_experiment --from-bag BAG_DIR [BAG_DIR ...] --plot fig.png [--json m.json]
+    arm_experiment --from-bag HS_BAG [RC_BAG] --plot fig.png [--json m.json]
 
-With ``--from-bag`` nothing is simulated: the traces come from bags of the node tree
-(``bringup params/arm_hybrid.yaml --record BAG_DIR``; see grasp_control.arm.bag_plot), one per law.
+With ``--from-bag`` nothing is simulated: the traces come from bags of the node tree, one per law
+(``bringup params/arm_hybrid.yaml --record HS_BAG``, ``bringup params/arm_raibert_craig.yaml
+--record RC_BAG``: both remove the wall at 8.5 s as ``--release 8.5``; see grasp_control.arm.bag_plot);
+the wall's removal and the bridge's run-away stop are read from the bags.
 """
 from __future__ import annotations
 

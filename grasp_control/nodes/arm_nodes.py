@@ -16,8 +16,10 @@ Raibert–Craig's F_d = F_des. With ``trajectory: topic`` the node instead track
 
 The expected surface is read from the MJCF (the wall face through the home x, unrotated); the
 controllers never see the simulator's contact force. The runner's ``release_time`` (the wall
-removed mid-run) has no node counterpart: the wall belongs to the simulator and sim_bridge has
-no input for it, so it is not offered here.
+removed mid-run) is the simulator's business here: ``sim_bridge``'s ``wall_release_time`` (set in
+both params files), reported on its /diagnostics. This node is not told — a controller does not
+know that the surface ended — so its ``experiment.release_time`` is NaN and
+:func:`grasp_control.arm.bag_plot.trace_from_bag` takes the release from the bridge's report.
 
 Topics: ``~/desired`` (grasp_control_msgs/ExpectedState, every tick: the desired tool
 trajectory tracked, for evaluation and bags), ``~/state`` (RobotState: the tool state x = (x, y,
