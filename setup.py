@@ -21,6 +21,7 @@ EXECUTABLES = [
     ("bag_compare", "grasp_control.tools.bag_compare:entry"),
     ("bag_plot", "grasp_control.tools.bag_plot:entry"),
     ("sim_bridge", "sim_bridge.node:main"),
+    ("sim_pd_fingers", "grasp_control.nodes.colocated:main"),
     ("bringup", "grasp_control.tools.bringup:entry"),
     ("arm_experiment", "grasp_control.cli.arm_experiment:main"),
     ("hand_inprocess", "grasp_control.cli.hand_inprocess:main"),

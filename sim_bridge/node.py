@@ -30,7 +30,12 @@ in a last /diagnostics report (WARN, key ``stopped``).
 Modes.  ``lockstep``: publish the states at t_k, step when efforts stamped t_k of every leaf
 have arrived (driven from the effort callbacks, so the executor is never blocked), or after
 ``lockstep_timeout`` wall seconds with the previous efforts (WARN).  ``realtime``: a daemon
-thread steps on absolute wall-clock deadlines k*dt with the latest efforts.
+thread steps on absolute wall-clock deadlines k*dt with the latest efforts, once every leaf
+has answered the state at t_0 (until then the plant is held and t_0 re-published; each level
+starts once its parent has spoken, so the whole tree is up before the clock runs).
+
+Leaves in this process (``sim_pd_fingers``, :meth:`SimBridge.host_leaf`): the same protocol with
+function calls instead of the two JointState topics of the group.
 """
 from __future__ import annotations
 
@@ -50,7 +55,8 @@ from sensor_msgs.msg import JointState
 
 from grasp_control.nodes.common import (BEST_EFFORT_1, OK, RELIABLE_10, WARN, ConfigError, GraspNode, Param,
                                         run_node)
-from grasp_control.nodes.msgs import BadMessage, check_array, check_names
+from grasp_control.nodes.msgs import BadMessage, check_array, check_names, ns_to_s
+from grasp_control.primitives.state import State
 from grasp_control.timing import RunningStats
 from grasp_control_msgs.msg import Contact, ContactArray
 from sim_bridge import model_path
@@ -86,6 +92,9 @@ PARAMS = [
     Param("runaway_limit", float, 0.05, "after the wall's removal: end the run (exit 0, the reason on stderr "
           "and /diagnostics) once the tool is farther than this (m) along y from where it was at the "
           "removal; 0 = no guard", range=(0.0, 100.0)),
+    Param("wait_for_leaves", bool, True, "realtime: before the clock runs, wait until every leaf's topics are "
+          "connected and every leaf answered the state at t_0 (the whole tree is up); false = start after "
+          "start_delay whatever is listening (e.g. the bridge alone)"),
     Param("start_delay", float, 1.0, "wall seconds to wait before the first step; in lockstep also wait "
           "until every /<leaf>/effort_command has a publisher and every /<leaf>/joint_states a "
           "subscriber", range=(0.0, 600.0)),
@@ -110,8 +119,8 @@ class SimBridge(GraspNode):
     PARAMS = PARAMS
     SUMMARY = SUMMARY
 
-    def __init__(self):
-        super().__init__("sim_bridge")
+    def __init__(self, **node_kw):
+        super().__init__("sim_bridge", **node_kw)
         p = self.p
         self.scenario, self.mode = p["scenario"], p["mode"]
         bundled, default_key = SCENARIOS[self.scenario]
@@ -182,6 +191,13 @@ class SimBridge(GraspNode):
         self._tool_pub = self.create_publisher(PoseStamped, "/sim/tool_pose", 10) if self.has_tool else None
         self.create_subscription(WrenchStamped, "/sim/object_wrench", self._on_wrench, RELIABLE_10)
         self._wrench_cmd = None          # (fx, fy, tz) to apply before the next step
+        # leaves hosted in this process (sim_pd_fingers): group -> LocalLeaf; their states are
+        # pushed by function call, their torques come back through _on_local_effort
+        self._hosted: dict = {}
+        self._in_publish = False
+        # the last answer of a step arriving from inside a hosted leaf's tick (after its parent's
+        # expected state came in): advance from the executor, not from inside that tick
+        self._advance_gc = self.create_guard_condition(lambda: self._lockstep_advance(timed_out=False))
 
         # bookkeeping (ints/floats written by one thread, read by /diagnostics)
         self.k = 0                       # steps taken; sim time t_k = t0 + k dt
@@ -242,17 +258,49 @@ class SimBridge(GraspNode):
             return
         if self.mode == "realtime":
             self._tau[group] = tau       # picked up by the stepping thread
+            self._answered.add(group)
             return
         key = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         if self._waiting and key == self._key:
             self._reply[group] = tau
             self._answered.add(group)
-            if len(self._reply) == len(self.groups):
+            if len(self._reply) == len(self.groups) and not self._in_publish:
                 self._lockstep_advance(timed_out=False)
         elif self._started and key > self._key:
             self.reject(topic, f"stamp {key * 1e-9:.9f} s answers no published state (pending t_k = "
                                f"{self._key * 1e-9:.9f} s)")
         else:                            # before the start, or an answer to an earlier t_k (after a timeout)
+            self.stale_efforts += 1
+
+    # ------------------------------------------------------------------ leaves in this process
+    def host_leaf(self, group: str, leaf) -> None:
+        """Serve ``group`` to a leaf robot in this process (``grasp_control.nodes.proxies.LocalLeaf``)
+        instead of over /<group>/joint_states and /<group>/effort_command: the lockstep protocol
+        is the same, the two DDS hops per step become function calls. The group's joint states
+        are still published for observers, at ``contacts_rate``."""
+        if group not in self.groups:
+            raise ConfigError(f"sim_bridge: cannot host leaf {group!r}: the model's groups are {sorted(self.groups)}")
+        if self._started:
+            raise RuntimeError("sim_bridge.host_leaf: the simulation has started")
+        self._hosted[group] = leaf
+
+    def on_local_effort(self, group: str, t: float, tau: np.ndarray) -> None:
+        """The torque of a hosted leaf for the state stamped t (s) (LocalLeaf's sink)."""
+        if tau.shape != self._tau[group].shape or not np.all(np.isfinite(tau)):
+            self.reject(f"{group} (in-process leaf)", f"effort {tau.tolist()} is not {self._tau[group].shape[0]} "
+                                                      "finite values")
+            return
+        if self.mode == "realtime":
+            self._tau[group] = tau
+            self._answered.add(group)
+            return
+        key = int(round(t * 1e9))
+        if self._waiting and key == self._key:
+            self._reply[group] = tau
+            self._answered.add(group)
+            if len(self._reply) == len(self.groups) and not self._in_publish:
+                self._advance_gc.trigger()
+        else:
             self.stale_efforts += 1
 
     def _on_wrench(self, msg: WrenchStamped) -> None:
@@ -314,8 +362,14 @@ class SimBridge(GraspNode):
     def _publish_states(self) -> None:
         ns = self._stamp_ns()
         plant = self.plant
+        hosted = self._hosted
+        observe = self.k % self.contacts_every == 0
         for g, pub in self._state_pub.items():
             q, v = plant.joint_state(g)
+            if g in hosted:
+                hosted[g].push(State(ns_to_s(ns), q, v, None, plant.applied_torque(g), None, None, self._names[g]))
+                if not observe:
+                    continue
             m = JointState()
             _set_stamp(m.header.stamp, ns)
             m.name = self._names[g]
@@ -363,16 +417,26 @@ class SimBridge(GraspNode):
         _set_stamp(c.clock, ns)
         self._clock_pub.publish(c)
         self._publish_ground_truth(ns)
-        self._publish_states()
+
+    def _publish_and_wait(self) -> bool:
+        """Lockstep: publish the states at t_k and await their efforts. Returns True when every
+        leaf answered already (hosted leaves answer inside the publication): step on at once."""
+        self._key, self._waiting, self._t_pub = self._stamp_ns(), True, time.perf_counter()
+        self._in_publish = True
+        try:
+            self._publish_states()
+        finally:
+            self._in_publish = False
+        return self._waiting and len(self._reply) == len(self.groups)
 
     def _end_reached(self) -> bool:
         return self.stop_reason is not None or (self.duration_steps is not None and self.k >= self.duration_steps)
 
     # ----------------------------------------------------------------- lockstep
     def _ready(self) -> bool:
-        missing = [t for t in self._effort_topic.values() if self.count_publishers(t) == 0]
+        missing = [t for g, t in self._effort_topic.items() if g not in self._hosted and self.count_publishers(t) == 0]
         missing += [f"/{g}/joint_states (no subscriber)" for g, pub in self._state_pub.items()
-                    if pub.get_subscription_count() == 0]
+                    if g not in self._hosted and pub.get_subscription_count() == 0]
         if missing:
             self.set_status(OK, "waiting for controllers: " + ", ".join(missing))
         return not missing
@@ -389,7 +453,8 @@ class SimBridge(GraspNode):
                 self._win_wall, self._win_k = now, 0
                 self.set_status(OK, "lockstep: stepping")
                 self._publish_initial()
-                self._key, self._waiting, self._t_pub = self._stamp_ns(), True, time.perf_counter()
+                if self._publish_and_wait():
+                    self._lockstep_advance(timed_out=False)
             return
         if self._waiting and now - self._t_pub > self.p["lockstep_timeout"]:
             never = [g for g in self.groups if g not in self._answered]
@@ -404,6 +469,18 @@ class SimBridge(GraspNode):
             self._lockstep_advance(timed_out=True)
 
     def _lockstep_advance(self, timed_out: bool) -> None:
+        # iterative, not recursive: hosted leaves answer inside _publish_and_wait
+        if not self._waiting or self._done:
+            return                  # e.g. a deferred advance after a timeout advanced already
+        while True:
+            if self._lockstep_step(timed_out):
+                return
+            if not self._publish_and_wait():
+                return
+            timed_out = False
+
+    def _lockstep_step(self, timed_out: bool) -> bool:
+        """Take the step(s) of the answered t_k; True when the run ended."""
         now = time.perf_counter()
         self.lockstep_waits += 1
         self.wait_stats.add(now - self._t_pub)
@@ -421,9 +498,8 @@ class SimBridge(GraspNode):
             self._step_once()
             if self._end_reached():
                 self._finish()
-                return
-        self._publish_states()
-        self._key, self._waiting, self._t_pub = self._stamp_ns(), True, time.perf_counter()
+                return True
+        return False
 
     # ----------------------------------------------------------------- realtime
     def _realtime_loop(self) -> None:
@@ -433,11 +509,26 @@ class SimBridge(GraspNode):
         if stop.wait(self.p["start_delay"]):
             return
         try:
+            # start-up: hold the plant at t_0 until every leaf has answered once (each level
+            # starts once its parent has spoken, so this is the whole tree), re-publishing t_0
+            while self.p["wait_for_leaves"] and not self._ready():
+                if stop.wait(0.01) or not self.context.ok():
+                    return
+            self._publish_initial()
+            self._publish_states()
+            t_pub = time.perf_counter()
+            while self.p["wait_for_leaves"] and len(self._answered) < len(self.groups):
+                if stop.wait(0.005) or not self.context.ok():
+                    return
+                if time.perf_counter() - t_pub > 0.5:
+                    never = sorted(g for g in self.groups if g not in self._answered)
+                    self.set_status(WARN, f"realtime: waiting for the first efforts of {never}")
+                    self._publish_states()
+                    t_pub = time.perf_counter()
             self._started = True
             start = time.perf_counter()
             self._wall_start = start
             self._win_wall, self._win_k = start, 0
-            self._publish_initial()
             self.set_status(OK, "realtime: stepping")
             dt = self.dt
             base, k0 = start, 0

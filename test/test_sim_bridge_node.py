@@ -79,7 +79,8 @@ def _decode(m):
 
 
 def test_realtime_hand_publishes_states_at_1khz_and_clock_at_wall_speed(nodes, observer):
-    p = nodes("sim_bridge", params={"scenario": "hand", "mode": "realtime", "duration": 6.0, "start_delay": 0.3})
+    p = nodes("sim_bridge", params={"scenario": "hand", "mode": "realtime", "duration": 6.0, "start_delay": 0.3,
+                                    "wait_for_leaves": False})
     # raw (no deserialisation in the observer): the count measures the bridge, not the observer.
     # The machine is shared (2 cores, other test sessions): up to three 1 s windows, the best counts.
     observer.subscribe("/left/joint_states", JointState, raw=True)
@@ -300,7 +301,7 @@ def test_bad_effort_commands_are_rejected_counted_and_survived(nodes, observer):
     observer.subscribe("/sim/object_pose", PoseStamped)
     observer.clear("/sim/object_pose")
     # the disturbance parameter pushes the box up with 1.5 N (> m g = 0.98 N) for 100 s
-    p = nodes("sim_bridge", params={"mode": "realtime", "start_delay": 1.0, "diagnostics_period": 0.25,
+    p = nodes("sim_bridge", params={"mode": "realtime", "start_delay": 1.0, "diagnostics_period": 0.25, "wait_for_leaves": False,
                                     "disturbance": [0.0, 100.0, 0.0, 1.5, 0.0]})
     observer.wait_for_messages("/left/joint_states", JointState, n=1, timeout=20, procs=[p])
     # the disturbance lifts the box; a zero wrench on /sim/object_wrench clears the push and the
@@ -358,7 +359,8 @@ def test_scara_realtime_publishes_arm_states_and_tool_pose(nodes, observer):
     observer.subscribe("/arm/joint_states", JointState)
     observer.subscribe("/sim/tool_pose", PoseStamped)
     # start_delay: time for the observer's subscriptions to match before the 1 s of sim time
-    p = nodes("sim_bridge", params={"scenario": "scara", "mode": "realtime", "duration": 1.0, "start_delay": 1.5},
+    p = nodes("sim_bridge", params={"scenario": "scara", "mode": "realtime", "duration": 1.0, "start_delay": 1.5,
+                                    "wait_for_leaves": False},
               name="sim_bridge_scara")
     assert p.wait(30) == 0, p.stderr()
     observer.wait_for(lambda: len(observer.messages("/sim/tool_pose")) >= 5, 5, "5 tool poses")

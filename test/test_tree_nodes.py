@@ -85,7 +85,10 @@ def _efforts(nodes, observer, tag):
     observer.subscribe(topic, JointState)
     observer.subscribe("/sim/object_pose", PoseStamped)
     observer.clear("/sim/object_pose")
-    procs = start_tree(nodes, PARAMS / "hand_fig4_6.yaml", overrides={"sim_bridge": {"duration": 1.2}})
+    # start_delay: the observer must be matched before the first step (lockstep waits for the
+    # tree's own edges, not for observers)
+    procs = start_tree(nodes, PARAMS / "hand_fig4_6.yaml",
+                       overrides={"sim_bridge": {"duration": 1.2, "start_delay": 3.0}})
     procs["sim_bridge"].wait(180)
     for p in procs.values():
         p.stop()
@@ -99,6 +102,42 @@ def test_two_lockstep_runs_give_bit_identical_efforts(nodes, observer):
     assert len(common) > 1000, f"only {len(common)} common effort stamps"
     diff = [t for t in common if a[t] != b[t]]
     assert not diff, f"{len(diff)} of {len(common)} efforts differ, first at t={diff[0]}: {a[diff[0]]} vs {b[diff[0]]}"
+
+
+COLOCATED = [("ff_fingers", "ff_fingers"), ("ct_hand", "ct_hand"), ("sim_pd_fingers", "sim_bridge")]
+
+
+def _run_record(nodes, observer, params_file, procs, duration=1.2):
+    """One lockstep run: the box ground truth and pd_left's states up the tree, by stamp."""
+    for topic, typ in (("/sim/object_pose", PoseStamped), ("/pd_left/state", RobotState)):
+        observer.subscribe(topic, typ)
+        observer.clear(topic)
+    started = start_tree(nodes, params_file, procs=procs,
+                         overrides={"sim_bridge": {"duration": duration, "start_delay": 3.0}})
+    assert started["sim_bridge"].wait(180) == 0, started["sim_bridge"].stderr()
+    out = started["sim_bridge"].stdout()
+    for p in started.values():
+        p.stop()
+    box = {round(t, 6): (x, y, a) for t, x, y, a in poses(observer)}
+    pd = {round(stamp(m), 6): (tuple(m.position), tuple(m.velocity), tuple(m.force), tuple(m.mass_matrix))
+          for m in observer.messages("/pd_left/state")}
+    return box, pd, out
+
+
+def test_bridge_and_pd_fingers_in_one_process_run_the_same_tree(nodes, observer):
+    """sim_pd_fingers (bridge + both PD levels in one process, function-call leaves) is the same
+    tree as five processes: identical box trajectory and PD states, bit for bit."""
+    box_a, pd_a, _ = _run_record(nodes, observer, PARAMS / "hand_fig4_6.yaml", FIG46)
+    box_b, pd_b, out = _run_record(nodes, observer, PARAMS / "hand_fig4_6_colocated.yaml", COLOCATED)
+    assert "lockstep_timeouts=0" in out and "steps=1200" in out, out
+    common = sorted(set(box_a) & set(box_b))
+    assert len(common) > 250, f"only {len(common)} common ground-truth stamps"
+    diff = [t for t in common if box_a[t] != box_b[t]]
+    assert not diff, f"{len(diff)} box poses differ, first at t={diff[0]}: {box_a[diff[0]]} vs {box_b[diff[0]]}"
+    common = sorted(set(pd_a) & set(pd_b))
+    assert len(common) > 500, f"only {len(common)} common /pd_left/state stamps"
+    diff = [t for t in common if pd_a[t] != pd_b[t]]
+    assert not diff, f"{len(diff)} pd_left states differ, first at t={diff[0]}"
 
 
 def test_killing_the_hand_node_leaves_the_fingers_holding_and_restart_resumes(nodes, observer):

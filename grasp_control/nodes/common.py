@@ -242,9 +242,13 @@ def _dynamic(d: ParameterDescriptor) -> ParameterDescriptor:
     return d
 
 
-def run_node(factory: Callable[[], GraspNode], prog: str, summary: str, params: Sequence[Param],
-             argv: Sequence[str] | None = None, executor: str = "single") -> int:
+def run_node(factory: Callable, prog: str, summary: str, params: Sequence[Param],
+             argv: Sequence[str] | None = None, executor: str = "single", several: bool = False) -> int:
     """Entry point of a console script: ``--help``, init, spin, clean shutdown.
+
+    ``factory()`` returns the node. With ``several=True``, ``factory(nodes)`` builds several
+    nodes for one process (one executor, e.g. sim_pd_fingers), appending each to ``nodes`` as soon
+    as it exists — so a configuration error in a later one still destroys the earlier ones.
 
     Exit codes: 0 on Ctrl-C / SIGTERM / normal end, 2 on a configuration error (the message
     names the parameter), 1 on an unexpected exception (with traceback)."""
@@ -259,16 +263,20 @@ def run_node(factory: Callable[[], GraspNode], prog: str, summary: str, params: 
         return 0
     # rclpy's own handlers (SIGINT and SIGTERM) shut the context down, which wakes the executor
     rclpy.init(args=argv)
-    node = None
+    nodes: list = []
     code = 0
     try:
-        node = factory()
+        if several:
+            factory(nodes)
+        else:
+            nodes.append(factory())
         if executor == "events":
             from rclpy.experimental import EventsExecutor
             ex = EventsExecutor()
         else:
             ex = rclpy.executors.SingleThreadedExecutor()
-        ex.add_node(node)
+        for n in nodes:
+            ex.add_node(n)
         ex.spin()
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
         code = 0
@@ -279,9 +287,9 @@ def run_node(factory: Callable[[], GraspNode], prog: str, summary: str, params: 
         print(f"{prog}: fatal error:\n{traceback.format_exc()}", file=sys.stderr)
         code = 1
     finally:
-        if node is not None:
+        for n in nodes:
             try:
-                node.destroy_node()
+                n.destroy_node()
             except Exception:
                 pass
         if rclpy.ok():

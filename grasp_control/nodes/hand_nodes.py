@@ -24,7 +24,7 @@ from grasp_control.hand.tree import (FINGERTIP_NAMES, HIERARCHIES, BoxAngle, Han
                                      fingers_level, hand_level)
 from grasp_control.nodes.common import ConfigError, Param, run_node
 from grasp_control.nodes.level import LEVEL_PARAMS, LevelNode, with_defaults
-from grasp_control.nodes.proxies import JointLeafProxy, StateProxy
+from grasp_control.nodes.proxies import JointLeafProxy, LocalLeaf, StateProxy
 from grasp_control.primitives import PD, control
 from grasp_control.primitives.state import Expected
 from sim_bridge import model_path
@@ -42,10 +42,14 @@ def _hand(node) -> PlanarHand:
         raise ConfigError(f"parameter 'model' = {path!r}: {exc}") from None
 
 
+def _finger_dynamics(hand: PlanarHand, side: str) -> dict:
+    """The finger's DEFINE attributes M, C, N as functions of its state."""
+    return dict(M=lambda s: hand.M_finger(side, s.x), C=lambda s: hand.C_finger(side, s.x, s.xd),
+                N=lambda s: hand.N_finger(side, s.x))
+
+
 def _leaf(node, hand: PlanarHand, side: str) -> JointLeafProxy:
-    return JointLeafProxy(node, side, hand.finger_joint_names(side),
-                          M=lambda s: hand.M_finger(side, s.x), C=lambda s: hand.C_finger(side, s.x, s.xd),
-                          N=lambda s: hand.N_finger(side, s.x), qos=node.qos)
+    return JointLeafProxy(node, side, hand.finger_joint_names(side), **_finger_dynamics(hand, side), qos=node.qos)
 
 
 # ----------------------------------------------------------------------------- pd_finger
@@ -63,10 +67,18 @@ class PdFinger(LevelNode):
     PARAMS = PD_PARAMS
     SUMMARY = "pd_finger: CONTROL(finger, PD) at the joint level (Fig. 4.6 leaves)"
 
-    def __init__(self):
-        super().__init__("pd_finger")
+    def __init__(self, bridge=None, **node_kw):
+        """``bridge``: a SimBridge node in this process (sim_pd_fingers) that serves the finger
+        to a :class:`LocalLeaf` by function calls; None: the finger's JointState topics."""
+        super().__init__("pd_finger", **node_kw)
         self.hand = _hand(self)
-        self.leaf = _leaf(self, self.hand, self.p["side"])
+        side = self.p["side"]
+        if bridge is None:
+            self.leaf = _leaf(self, self.hand, side)
+        else:
+            self.leaf = LocalLeaf(self, side, self.hand.finger_joint_names(side), **_finger_dynamics(self.hand, side),
+                                  sink=lambda t, tau: bridge.on_local_effort(side, t, tau))
+            bridge.host_leaf(side, self.leaf)
         self.attach_daughters([self.leaf])
 
     def build(self):

@@ -9,7 +9,8 @@ proxies as its leaves. Per tick t (the sim time carried by the daughters' state 
    (it needs our state first; see docs/ARCHITECTURE.md "lockstep protocol");
 3. run the hosted controllers (``root.tick(t)``), which write through the proxies.
 
-A parent silent for ``parent_timeout`` wall seconds makes the level hold the last expected
+In real time a level's first tick waits for its parent's first message (start-up), later
+ticks use the latest one. A parent silent for ``parent_timeout`` wall seconds makes the level hold the last expected
 position with zero velocity and the last forces, with an ERROR on /diagnostics; a new parent
 message resumes normal operation.
 """
@@ -75,7 +76,9 @@ class LevelNode(GraspNode):
         self.root = None          # the hosted (controlled) robot
         self.top = None           # robot whose rd() is published up
         self.state_pub = self.create_publisher(RobotState, p["state_topic"], self.qos)
-        self.expected_sub = self.create_subscription(ExpectedState, p["expected_topic"], self._on_expected, RELIABLE_10)
+        # the parent's proxy publishes with self.qos too (a best-effort writer cannot match a
+        # reliable reader: real-time mode had no working parent edge with RELIABLE_10 here)
+        self.expected_sub = self.create_subscription(ExpectedState, p["expected_topic"], self._on_expected, self.qos)
         self.parent_msg: Expected | None = None
         self.parent_wall = None
         self.holding = False
@@ -109,8 +112,10 @@ class LevelNode(GraspNode):
             return                    # wait until all daughters report the same tick
         t = self.daughters[0].latest.t
         if self._last_t is not None and t <= self._last_t + 1e-12:
+            if not self.lockstep and self._pending_t is not None and abs(t - self._pending_t) < 1e-9:
+                self._publish_state(t)   # real-time start-up: t_0 again, so our state may have been lost
             return
-        if self.lockstep and not self._edges_matched():
+        if not self._edges_matched():
             self._deferred_t = t      # the watchdog runs it once discovery has matched every edge
             return
         self._deferred_t = None
@@ -132,15 +137,22 @@ class LevelNode(GraspNode):
         if self.lockstep and parent_due and not self.holding and not self._have_parent(t):
             self._pending_t, self._pending_since = t, time.monotonic()
             return
+        if not self.lockstep and not top and self.parent_msg is None and not self.holding:
+            # real time: a level starts once its parent has spoken (before that it would command
+            # its daughters with nothing to follow); the bridge holds the clock until every leaf
+            # has answered once, so the tree starts as one
+            self._pending_t, self._pending_since = t, time.monotonic()
+            return
         self._run(t)
 
     def _edges_matched(self) -> bool:
-        """In lockstep nothing may be lost, and a message published before discovery matched the
-        reader is lost: start ticking only once every edge of this level is matched (the state
-        up to the parent, the expected states down to each daughter)."""
+        """A message published before discovery matched the reader is lost (in lockstep nothing
+        may be lost; in real time the start-up handshake needs it): start ticking only once every
+        edge of this level is matched (the state up to the parent, the expected states down to
+        each daughter)."""
         if self._matched:
             return True
-        ok = all(d._pub.get_subscription_count() > 0 for d in self.daughters)
+        ok = all(d.connected() for d in self.daughters)
         if self.p["parent_rate"] > 0:
             ok = ok and self.state_pub.get_subscription_count() > 0
         if ok:
@@ -178,7 +190,7 @@ class LevelNode(GraspNode):
             self.set_status(OK, "parent back: tracking")
             self.get_logger().info("parent is back: resuming")
         self.root.wr(e)
-        if self._pending_t is not None and abs(e.t - self._pending_t) < 1e-9:
+        if self._pending_t is not None and (not self.lockstep or abs(e.t - self._pending_t) < 1e-9):
             t, self._pending_t = self._pending_t, None
             self._run(t)
 

@@ -24,6 +24,12 @@ def stamp_to_s(stamp) -> float:
     return stamp.sec + 1e-9 * stamp.nanosec
 
 
+def ns_to_s(ns: int) -> float:
+    """Sim time in s from integer nanoseconds, rounded exactly as :func:`stamp_to_s` rounds the
+    same stamp (a leaf in the simulator's process must see the t a topic would carry)."""
+    return ns // 1_000_000_000 + 1e-9 * (ns % 1_000_000_000)
+
+
 def s_to_stamp(t: float, stamp) -> None:
     ns = int(round(t * 1e9))
     stamp.sec, stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000

@@ -12,6 +12,8 @@ distributed (DESIGN.md, layer 4). Two kinds:
   F_e as the effort of a JointState on ``/<leaf>/effort_command`` stamped with the sim time of
   the state it answers (the lockstep key); M, C, N are evaluated locally from the model
   (the leaf's DEFINE attributes).
+- :class:`LocalLeaf` — the same leaf when the PD level shares the simulator's process: states
+  pushed by the bridge, torques handed back by a function call.
 """
 from __future__ import annotations
 
@@ -26,7 +28,7 @@ from grasp_control.nodes.msgs import (BadMessage, check_array, check_names, expe
 from grasp_control.primitives.robot import Robot
 from grasp_control.primitives.state import Expected, State
 
-__all__ = ["StateProxy", "JointLeafProxy"]
+__all__ = ["StateProxy", "JointLeafProxy", "LocalLeaf"]
 
 
 class _Proxy(Robot):
@@ -61,6 +63,9 @@ class StateProxy(_Proxy):
         self._sub = node.create_subscription(RobotState, self.state_topic, self._cb, qos)
         self._dyn = (None, None, None)
 
+    def connected(self) -> bool:
+        return self._pub.get_subscription_count() > 0
+
     def _cb(self, msg: RobotState) -> None:
         try:
             s = state_from_msg(msg, self.names)
@@ -94,19 +99,68 @@ class StateProxy(_Proxy):
                f"dims {self._dims()}"
 
 
-class JointLeafProxy(_Proxy):
+class _Leaf(_Proxy):
+    """A leaf robot whose M, C, N are its DEFINE attributes evaluated locally from the model."""
+
+    def __init__(self, node, name, joint_names, M, C, N):
+        super().__init__(node, name, joint_names)
+        self._Mf, self._Cf, self._Nf = M, C, N
+        self.last_effort: np.ndarray | None = None
+
+    def _M(self):
+        return self._Mf(self.rd())
+
+    def _C(self):
+        return self._Cf(self.rd())
+
+    def _N(self):
+        return self._Nf(self.rd())
+
+
+class LocalLeaf(_Leaf):
+    """A leaf in the SAME process as the simulator (sim_pd_fingers): the bridge pushes each
+    state with :meth:`push` and ``wr()`` hands the torque straight back to ``sink(t, τ)`` — the
+    1 kHz edge is a function call instead of two DDS hops (docs/ARCHITECTURE.md, "one process")."""
+
+    def __init__(self, node, name: str, joint_names: Sequence[str], *, M, C, N, sink: Callable):
+        super().__init__(node, name, joint_names, M, C, N)
+        self._sink = sink
+
+    def connected(self) -> bool:
+        return True
+
+    def push(self, state: State) -> None:
+        self.latest = state
+        self.received += 1
+        if self.on_message is not None:
+            self.on_message(state)
+
+    def wr(self, e: Expected) -> None:
+        if e.F is None:
+            return
+        tau = np.asarray(e.F, dtype=float)
+        self.last_effort = tau
+        self._sink(self.latest.t if self.latest is not None else e.t, tau)
+
+    def describe(self) -> str:
+        return f"{self.name}: DEFINE leaf in the simulator's process (function calls), dims {self._dims()}; " \
+               "dynamics M, C, N from the model"
+
+
+class JointLeafProxy(_Leaf):
     """A leaf robot (joint torques in, joint positions/velocities out) behind two JointState
     topics; M, C, N are the leaf's DEFINE attributes evaluated locally."""
 
     def __init__(self, node, name: str, joint_names: Sequence[str], *, M, C, N, qos,
                  state_topic: str | None = None, effort_topic: str | None = None):
-        super().__init__(node, name, joint_names)
+        super().__init__(node, name, joint_names, M, C, N)
         self.state_topic = state_topic or f"/{name}/joint_states"
         self.effort_topic = effort_topic or f"/{name}/effort_command"
-        self._Mf, self._Cf, self._Nf = M, C, N
         self._pub = node.create_publisher(JointState, self.effort_topic, qos)
         self._sub = node.create_subscription(JointState, self.state_topic, self._cb, qos)
-        self.last_effort: np.ndarray | None = None
+
+    def connected(self) -> bool:
+        return self._pub.get_subscription_count() > 0
 
     def _cb(self, msg: JointState) -> None:
         n = self.n
@@ -123,15 +177,6 @@ class JointLeafProxy(_Proxy):
         self.received += 1
         if self.on_message is not None:
             self.on_message(self.latest)
-
-    def _M(self):
-        return self._Mf(self.rd())
-
-    def _C(self):
-        return self._Cf(self.rd())
-
-    def _N(self):
-        return self._Nf(self.rd())
 
     def wr(self, e: Expected) -> None:
         if e.F is None:
