@@ -7,7 +7,9 @@ Measured in the same run:
      observer (receipt of /left/joint_states stamped t_k → receipt of /left/effort_command
      stamped t_k) and its ratio to the floor; achieved rate, lateness and execution time per
      level from /diagnostics; CPU per node (psutil);
-  3. lockstep real-time factor (sim seconds per wall second), processes separate.
+  3. lockstep real-time factor (sim seconds per wall second);
+  2 and 3 with the five processes separate and with sim_bridge + both PD levels in one process
+  (sim_pd_fingers; its state-to-effort latency is measured inside the bridge, push → torque back).
 
     . ./env.sh && python benchmarks/bench_tree_nodes.py [--seconds 10]
 """
@@ -65,34 +67,47 @@ def floor_latency(obs, n=2000):
     return np.array(rtts)
 
 
-def start_tree(mode, duration, logdir):
+SEPARATE = [("pd_finger", "pd_left"), ("pd_finger", "pd_right"), ("ff_fingers", "ff_fingers"),
+            ("ct_hand", "ct_hand"), ("sim_bridge", "sim_bridge")]
+COLOCATED = [("ff_fingers", "ff_fingers"), ("ct_hand", "ct_hand"), ("sim_pd_fingers", "sim_bridge")]
+
+
+def start_tree(mode, duration, logdir, colocated=False):
     procs = {}
-    for exe, name in [("pd_finger", "pd_left"), ("pd_finger", "pd_right"), ("ff_fingers", "ff_fingers"),
-                      ("ct_hand", "ct_hand"), ("sim_bridge", "sim_bridge")]:
+    params = REPO / "params" / ("hand_fig4_6_colocated.yaml" if colocated else "hand_fig4_6.yaml")
+    for exe, name in (COLOCATED if colocated else SEPARATE):
         extra = ["-p", f"mode:={mode}"] + (["-p", f"duration:={duration}"] if name == "sim_bridge" else [])
         procs[name] = H.NodeProcess(exe, "--ros-args", "-r", f"__node:={name}", "--params-file",
-                                    str(REPO / "params" / "hand_fig4_6.yaml"), *extra, name=name, log_dir=logdir)
+                                    str(params), *extra, name=name, log_dir=logdir)
     return procs
 
 
-def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--seconds", type=float, default=10.0, help="sim seconds per tree run")
-    a = ap.parse_args()
+def _loops(msgs, t_from):
+    """Per (node, loop): ticks and missed deadlines summed over the /diagnostics windows after
+    the warm-up, and the last report's figures."""
+    tot, last = {}, {}
+    for m in msgs:
+        t = m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
+        for st in m.status:
+            kv = {x.key: x.value for x in st.values}
+            last[st.name] = kv
+            if t < t_from:
+                continue
+            for k in kv:
+                if k.endswith(".ticks"):
+                    base = k[:-len(".ticks")]
+                    a = tot.setdefault((st.name, base), [0.0, 0.0])
+                    a[0] += float(kv[k])
+                    a[1] += float(kv.get(base + ".missed_deadlines", "nan"))
+    return tot, last
+
+
+def realtime_run(obs, seconds, logdir, floor50, floor99, colocated):
     import psutil
     from diagnostic_msgs.msg import DiagnosticArray
-    from geometry_msgs.msg import PoseStamped
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
-    logdir = Path("/tmp/bench_tree_nodes")
-    logdir.mkdir(exist_ok=True)
-    obs = H.Observer("bench_observer")
-    rt = floor_latency(obs)
-    floor50, floor99 = np.percentile(rt, 50), np.percentile(rt, 99)
-    print(f"[floor] rclpy round trip between two processes (reliable, depth 10): p50 {1e6 * floor50:.0f} µs, "
-          f"p99 {1e6 * floor99:.0f} µs, n={rt.size}")
-
-    # ---- real time
+    tag = "realtime, bridge+PD in one process" if colocated else "realtime, 5 processes"
     be = QoSProfile(depth=2000, reliability=ReliabilityPolicy.BEST_EFFORT)
     recv = {"js": {}, "eff": {}}
 
@@ -101,17 +116,18 @@ def main():
 
     def on_eff(m):
         recv["eff"].setdefault(round(m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec, 6), time.perf_counter())
-    obs.node.create_subscription(JointState, "/left/joint_states", on_js, be)
-    obs.node.create_subscription(JointState, "/left/effort_command", on_eff, be)
+    subs = [obs.node.create_subscription(JointState, "/left/joint_states", on_js, be),
+            obs.node.create_subscription(JointState, "/left/effort_command", on_eff, be)]
     obs.subscribe("/diagnostics", DiagnosticArray)
-    obs.subscribe("/sim/object_pose", PoseStamped)
-    procs = start_tree("realtime", a.seconds, logdir)
+    obs.clear("/diagnostics")
+    procs = start_tree("realtime", seconds, logdir, colocated)
     ps = {n: psutil.Process(p.pid) for n, p in procs.items()}
     time.sleep(6.0)
     for p in ps.values():
         p.cpu_percent(None)
     t_cpu = time.time()
-    procs["sim_bridge"].wait(a.seconds + 60)
+    t_warm = t_cpu                        # /diagnostics stamps are wall time; skip the start-up windows
+    procs["sim_bridge"].wait(seconds + 90)
     cpu = {}
     for n, p in ps.items():
         try:
@@ -119,35 +135,43 @@ def main():
         except psutil.NoSuchProcess:
             cpu[n] = float("nan")
     dt_cpu = time.time() - t_cpu
-    lat = np.array([recv["eff"][t] - recv["js"][t] for t in recv["eff"] if t in recv["js"]])
-    lat = lat[lat > 0]
-    if lat.size:
-        p50, p99 = np.percentile(lat, 50), np.percentile(lat, 99)
-        print(f"[realtime] sim state → effort latency (PD node in between): p50 {1e6 * p50:.0f} µs, p99 {1e6 * p99:.0f} µs "
-              f"(n={lat.size}); ratio to the floor round trip: p50 {p50 / floor50:.2f}, p99 {p99 / floor99:.2f}")
-    last = {}
-    for m in obs.messages("/diagnostics"):
-        for s in m.status:
-            last[s.name] = {kv.key: kv.value for kv in s.values}
+    tot, last = _loops(obs.messages("/diagnostics"), t_warm)
+    if colocated:
+        kv = last.get("/sim_bridge", {})
+        if "hosted_leaf_latency_p50_us" in kv:
+            p50, p99 = 1e-6 * float(kv["hosted_leaf_latency_p50_us"]), 1e-6 * float(kv["hosted_leaf_latency_p99_us"])
+            print(f"[{tag}] sim state → effort latency (function calls to the PD level): p50 {1e6 * p50:.0f} µs, "
+                  f"p99 {1e6 * p99:.0f} µs (n={kv['hosted_leaf_latency_n']}); ratio to the floor round trip: "
+                  f"p50 {p50 / floor50:.2f}, p99 {p99 / floor99:.2f}")
+    else:
+        lat = np.array([recv["eff"][t] - recv["js"][t] for t in recv["eff"] if t in recv["js"]])
+        lat = lat[lat > 0]
+        if lat.size:
+            p50, p99 = np.percentile(lat, 50), np.percentile(lat, 99)
+            print(f"[{tag}] sim state → effort latency (PD node in between): p50 {1e6 * p50:.0f} µs, p99 "
+                  f"{1e6 * p99:.0f} µs (n={lat.size}); ratio to the floor round trip: p50 {p50 / floor50:.2f}, "
+                  f"p99 {p99 / floor99:.2f}")
     for name in ("/sim_bridge", "/pd_left", "/pd_right", "/ff_fingers", "/ct_hand"):
         kv = last.get(name, {})
-        keys = [k for k in kv if k.endswith("achieved_rate_hz")]
-        for k in keys:
-            base = k.rsplit(".", 1)[0]
-            print(f"[realtime] {name:12s} {base}: {float(kv[k]):7.1f} Hz (nominal {float(kv.get(base + '.nominal_rate_hz', 'nan')):.0f}), "
-                  f"lateness mean {float(kv.get(base + '.lateness_mean_ms', 'nan')):.3f} ms max {float(kv.get(base + '.lateness_max_ms', 'nan')):.2f} ms, "
-                  f"missed {kv.get(base + '.missed_deadlines', '?')}, exec mean {float(kv.get(base + '.exec_time_mean_us', 'nan')):.0f} µs")
-        for k in ("on_time_fraction", "steps_on_time_fraction", "real_time_factor"):
-            if k in kv:
-                print(f"[realtime] {name:12s} {k}: {kv[k]}")
+        for (n, base), (ticks, missed) in sorted(tot.items()):
+            if n != name:
+                continue
+            on_time = 1.0 - missed / ticks if ticks else float("nan")
+            print(f"[{tag}] {name:12s} {base}: {float(kv.get(base + '.achieved_rate_hz', 'nan')):7.1f} Hz (nominal "
+                  f"{float(kv.get(base + '.nominal_rate_hz', 'nan')):.0f}), on time (period ≤ 1.5 T) "
+                  f"{100 * on_time:.2f} % of {ticks:.0f} ticks, lateness mean {float(kv.get(base + '.lateness_mean_ms', 'nan')):.3f} ms, "
+                  f"exec mean {float(kv.get(base + '.exec_time_mean_us', 'nan')):.0f} µs")
     for n, c in cpu.items():
-        print(f"[realtime] CPU {n:12s} {c:5.1f} % of a core (over {dt_cpu:.1f} s)")
+        print(f"[{tag}] CPU {n:12s} {c:5.1f} % of a core (over {dt_cpu:.1f} s)")
     for p in procs.values():
         p.stop()
+    for sub in subs:
+        obs.node.destroy_subscription(sub)
 
-    # ---- lockstep
+
+def lockstep_rtf(obs, seconds, logdir, colocated):
     obs.clear("/sim/object_pose")
-    procs = start_tree("lockstep", a.seconds, logdir)
+    procs = start_tree("lockstep", seconds, logdir, colocated)
     t0 = None
     while procs["sim_bridge"].alive():
         ms = obs.messages("/sim/object_pose")
@@ -156,11 +180,30 @@ def main():
         time.sleep(0.05)
     ms = obs.messages("/sim/object_pose")
     t1 = (time.perf_counter(), ms[-1].header.stamp.sec + 1e-9 * ms[-1].header.stamp.nanosec)
-    rtf = (t1[1] - t0[1]) / (t1[0] - t0[0])
-    print(f"[lockstep] real-time factor with 5 separate processes: {rtf:.3f} "
-          f"({t1[1] - t0[1]:.2f} sim s in {t1[0] - t0[0]:.1f} wall s)")
     for p in procs.values():
         p.stop()
+    return (t1[1] - t0[1]) / (t1[0] - t0[0]), t1[1] - t0[1], t1[0] - t0[0]
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--seconds", type=float, default=10.0, help="sim seconds per tree run")
+    a = ap.parse_args()
+    from geometry_msgs.msg import PoseStamped
+    logdir = Path("/tmp/bench_tree_nodes")
+    logdir.mkdir(exist_ok=True)
+    obs = H.Observer("bench_observer")
+    rt = floor_latency(obs)
+    floor50, floor99 = np.percentile(rt, 50), np.percentile(rt, 99)
+    print(f"[floor] rclpy round trip between two processes (reliable, depth 10): p50 {1e6 * floor50:.0f} µs, "
+          f"p99 {1e6 * floor99:.0f} µs, n={rt.size}")
+    obs.subscribe("/sim/object_pose", PoseStamped)
+    for colocated in (False, True):
+        realtime_run(obs, a.seconds, logdir, floor50, floor99, colocated)
+    for colocated in (False, True):
+        rtf, sim, wall = lockstep_rtf(obs, a.seconds, logdir, colocated)
+        what = "bridge + PD fingers in one process (3 processes)" if colocated else "5 separate processes"
+        print(f"[lockstep] real-time factor, {what}: {rtf:.3f} ({sim:.2f} sim s in {wall:.1f} wall s)")
     obs.close()
 
 

@@ -43,6 +43,7 @@ import math
 import sys
 import threading
 import time
+from collections import deque
 
 import numpy as np
 import rclpy
@@ -195,6 +196,8 @@ class SimBridge(GraspNode):
         # pushed by function call, their torques come back through _on_local_effort
         self._hosted: dict = {}
         self._in_publish = False
+        self._push_wall: dict[str, float] = {}
+        self.hosted_latency: deque = deque(maxlen=100_000)   # state pushed -> torque back (s)
         # the last answer of a step arriving from inside a hosted leaf's tick (after its parent's
         # expected state came in): advance from the executor, not from inside that tick
         self._advance_gc = self.create_guard_condition(lambda: self._lockstep_advance(timed_out=False))
@@ -290,6 +293,9 @@ class SimBridge(GraspNode):
             self.reject(f"{group} (in-process leaf)", f"effort {tau.tolist()} is not {self._tau[group].shape[0]} "
                                                       "finite values")
             return
+        t_push = self._push_wall.pop(group, None)
+        if t_push is not None:
+            self.hosted_latency.append(time.perf_counter() - t_push)
         if self.mode == "realtime":
             self._tau[group] = tau
             self._answered.add(group)
@@ -367,6 +373,7 @@ class SimBridge(GraspNode):
         for g, pub in self._state_pub.items():
             q, v = plant.joint_state(g)
             if g in hosted:
+                self._push_wall[g] = time.perf_counter()
                 hosted[g].push(State(ns_to_s(ns), q, v, None, plant.applied_torque(g), None, None, self._names[g]))
                 if not observe:
                     continue
@@ -630,6 +637,11 @@ class SimBridge(GraspNode):
                 vals.append(("wall_released_at", repr(w.released_at)))
         if self.stop_reason is not None:
             vals.append(("stopped", self.stop_reason))
+        if self._hosted and self.hosted_latency:
+            lat = np.array(list(self.hosted_latency))      # list(): one C-level copy (the sim thread appends)
+            vals += [("hosted_leaf_latency_p50_us", f"{1e6 * np.percentile(lat, 50):.6g}"),
+                     ("hosted_leaf_latency_p99_us", f"{1e6 * np.percentile(lat, 99):.6g}"),
+                     ("hosted_leaf_latency_n", str(lat.size))]
         return vals
 
     def _publish_diagnostics(self) -> None:
