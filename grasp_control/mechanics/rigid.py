@@ -13,17 +13,15 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from grasp_control.checks import vector
+
 __all__ = ["skew", "unskew", "hat", "vee", "twist_exp", "adjoint", "spatial_velocity",
            "homogeneous", "inverse", "revolute_twist", "prismatic_twist"]
 
 
 def _vec(a, n: int, what: str) -> np.ndarray:
-    a = np.asarray(a, dtype=float)
-    if a.shape != (n,):
-        raise ValueError(f"{what}: expected a vector of shape ({n},), got shape {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"{what}: contains NaN or Inf")
-    return a
+    fn, _, name = what.partition(": ")          # what = "function: argument"
+    return vector(a, n, fn, name)
 
 
 def _se3(g, what: str = "g") -> np.ndarray:

@@ -67,6 +67,7 @@ from typing import Callable, NamedTuple
 import numpy as np
 from scipy.optimize import least_squares
 
+from grasp_control.checks import vector
 from grasp_control.errors import SingularityError
 
 __all__ = ["Surface", "Plane", "Sphere", "ChartSurface", "R_psi", "R_psi_bar",
@@ -79,12 +80,8 @@ _REGULAR_TOL = 1e-12  # ‖c_u × c_v‖ > tol (absolute, in length² units of t
 
 
 def _vec(a, n: int, what: str) -> np.ndarray:
-    a = np.asarray(a, dtype=float)
-    if a.shape != (n,):
-        raise ValueError(f"{what}: expected shape ({n},), got shape {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"{what}: contains NaN or Inf")
-    return a
+    fn, _, name = what.partition(": ")          # what = "function: argument"
+    return vector(a, n, fn, name)
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
