@@ -22,6 +22,7 @@ EXECUTABLES = [
     ("bag_plot", "grasp_control.tools.bag_plot:entry"),
     ("sim_bridge", "sim_bridge.node:main"),
     ("sim_pd_fingers", "grasp_control.nodes.colocated:main"),
+    ("sim_fingers", "grasp_control.nodes.colocated:main_with_ff"),
     ("bringup", "grasp_control.tools.bringup:entry"),
     ("arm_experiment", "grasp_control.cli.arm_experiment:main"),
     ("hand_inprocess", "grasp_control.cli.hand_inprocess:main"),

@@ -8,8 +8,10 @@ Measured in the same run:
      stamped t_k) and its ratio to the floor; achieved rate, lateness and execution time per
      level from /diagnostics; CPU per node (psutil);
   3. lockstep real-time factor (sim seconds per wall second);
-  2 and 3 with the five processes separate and with sim_bridge + both PD levels in one process
-  (sim_pd_fingers; its state-to-effort latency is measured inside the bridge, push → torque back).
+  2 and 3 with the five processes separate, with sim_bridge + both PD levels in one process
+  (sim_pd_fingers) and with the feedforward level in that process too (sim_fingers); with the
+  leaves in the bridge's process the state-to-effort latency is measured inside the bridge
+  (push → torque back).
 
     . ./env.sh && python benchmarks/bench_tree_nodes.py [--seconds 10]
 """
@@ -70,12 +72,19 @@ def floor_latency(obs, n=2000):
 SEPARATE = [("pd_finger", "pd_left"), ("pd_finger", "pd_right"), ("ff_fingers", "ff_fingers"),
             ("ct_hand", "ct_hand"), ("sim_bridge", "sim_bridge")]
 COLOCATED = [("ff_fingers", "ff_fingers"), ("ct_hand", "ct_hand"), ("sim_pd_fingers", "sim_bridge")]
+FINGERS = [("ct_hand", "ct_hand"), ("sim_fingers", "sim_bridge")]
+#: configuration -> (params file, processes, label)
+CONFIGS = {
+    "separate": ("hand_fig4_6.yaml", SEPARATE, "5 processes"),
+    "colocated": ("hand_fig4_6_colocated.yaml", COLOCATED, "bridge+PD in one process (sim_pd_fingers)"),
+    "fingers": ("hand_fig4_6_one_process_fingers.yaml", FINGERS, "bridge+PD+ff in one process (sim_fingers)"),
+}
 
 
-def start_tree(mode, duration, logdir, colocated=False):
+def start_tree(mode, duration, logdir, config="separate"):
     procs = {}
-    params = REPO / "params" / ("hand_fig4_6_colocated.yaml" if colocated else "hand_fig4_6.yaml")
-    for exe, name in (COLOCATED if colocated else SEPARATE):
+    params = REPO / "params" / CONFIGS[config][0]
+    for exe, name in CONFIGS[config][1]:
         extra = ["-p", f"mode:={mode}"] + (["-p", f"duration:={duration}"] if name == "sim_bridge" else [])
         procs[name] = H.NodeProcess(exe, "--ros-args", "-r", f"__node:={name}", "--params-file",
                                     str(params), *extra, name=name, log_dir=logdir)
@@ -102,12 +111,13 @@ def _loops(msgs, t_from):
     return tot, last
 
 
-def realtime_run(obs, seconds, logdir, floor50, floor99, colocated):
+def realtime_run(obs, seconds, logdir, floor50, floor99, config):
     import psutil
     from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
-    tag = "realtime, bridge+PD in one process" if colocated else "realtime, 5 processes"
+    tag = "realtime, " + CONFIGS[config][2]
+    colocated = config != "separate"
     be = QoSProfile(depth=2000, reliability=ReliabilityPolicy.BEST_EFFORT)
     recv = {"js": {}, "eff": {}}
 
@@ -120,7 +130,7 @@ def realtime_run(obs, seconds, logdir, floor50, floor99, colocated):
             obs.node.create_subscription(JointState, "/left/effort_command", on_eff, be)]
     obs.subscribe("/diagnostics", DiagnosticArray)
     obs.clear("/diagnostics")
-    procs = start_tree("realtime", seconds, logdir, colocated)
+    procs = start_tree("realtime", seconds, logdir, config)
     ps = {n: psutil.Process(p.pid) for n, p in procs.items()}
     time.sleep(6.0)
     for p in ps.values():
@@ -169,9 +179,9 @@ def realtime_run(obs, seconds, logdir, floor50, floor99, colocated):
         obs.node.destroy_subscription(sub)
 
 
-def lockstep_rtf(obs, seconds, logdir, colocated):
+def lockstep_rtf(obs, seconds, logdir, config):
     obs.clear("/sim/object_pose")
-    procs = start_tree("lockstep", seconds, logdir, colocated)
+    procs = start_tree("lockstep", seconds, logdir, config)
     t0 = None
     while procs["sim_bridge"].alive():
         ms = obs.messages("/sim/object_pose")
@@ -198,12 +208,11 @@ def main():
     print(f"[floor] rclpy round trip between two processes (reliable, depth 10): p50 {1e6 * floor50:.0f} µs, "
           f"p99 {1e6 * floor99:.0f} µs, n={rt.size}")
     obs.subscribe("/sim/object_pose", PoseStamped)
-    for colocated in (False, True):
-        realtime_run(obs, a.seconds, logdir, floor50, floor99, colocated)
-    for colocated in (False, True):
-        rtf, sim, wall = lockstep_rtf(obs, a.seconds, logdir, colocated)
-        what = "bridge + PD fingers in one process (3 processes)" if colocated else "5 separate processes"
-        print(f"[lockstep] real-time factor, {what}: {rtf:.3f} ({sim:.2f} sim s in {wall:.1f} wall s)")
+    for config in CONFIGS:
+        realtime_run(obs, a.seconds, logdir, floor50, floor99, config)
+    for config in CONFIGS:
+        rtf, sim, wall = lockstep_rtf(obs, a.seconds, logdir, config)
+        print(f"[lockstep] real-time factor, {CONFIGS[config][2]}: {rtf:.3f} ({sim:.2f} sim s in {wall:.1f} wall s)")
     obs.close()
 
 

@@ -26,10 +26,10 @@ from __future__ import annotations
 import sys
 
 from grasp_control.nodes.common import ConfigError, run_node
-from grasp_control.nodes.hand_nodes import PD_PARAMS, PdFinger
+from grasp_control.nodes.hand_nodes import FF_PARAMS, PD_PARAMS, FFFingers, PdFinger
 from sim_bridge.node import PARAMS as BRIDGE_PARAMS, SimBridge
 
-__all__ = ["main", "PD_NODES"]
+__all__ = ["main", "main_with_ff", "PD_NODES"]
 
 PD_NODES = ("pd_left", "pd_right")
 SUMMARY = __doc__.strip().splitlines()[0]
@@ -76,27 +76,56 @@ def _cli(files, over, declared) -> list[str]:
     return args
 
 
-def build(nodes: list, argv: list[str]) -> None:
+_COMMON = {"diagnostics_period", "use_sim_time"}
+
+
+def build(nodes: list, argv: list[str], with_ff: bool = False) -> None:
+    """sim_bridge + pd_left + pd_right (+ ff_fingers) in this process, appended to ``nodes``."""
+    prog = "sim_fingers" if with_ff else "sim_pd_fingers"
     files, over = _ros_args(argv)
-    known = {p.name for p in BRIDGE_PARAMS} | {p.name for p in PD_PARAMS} | {"diagnostics_period", "use_sim_time"}
+    bridge_keys = {p.name for p in BRIDGE_PARAMS} | _COMMON
+    pd_keys = {p.name for p in PD_PARAMS} | _COMMON
+    ff_keys = {p.name for p in FF_PARAMS} | _COMMON
+    known = bridge_keys | pd_keys | (ff_keys if with_ff else set())
     for k, _ in over:
         if k not in known:
-            raise ConfigError(f"parameter '{k}' (-p) is declared by none of sim_bridge, {', '.join(PD_NODES)}")
-    bridge_keys = {p.name for p in BRIDGE_PARAMS} | {"diagnostics_period", "use_sim_time"}
-    pd_keys = {p.name for p in PD_PARAMS} | {"diagnostics_period", "use_sim_time"}
+            raise ConfigError(f"parameter '{k}' (-p) is declared by none of the nodes of {prog}")
     bridge = SimBridge(cli_args=_cli(files, over, bridge_keys), use_global_arguments=False)
     nodes.append(bridge)
     if bridge.scenario != "hand":
-        raise ConfigError(f"parameter 'scenario' = {bridge.scenario!r}: sim_pd_fingers hosts the hand's PD fingers")
+        raise ConfigError(f"parameter 'scenario' = {bridge.scenario!r}: {prog} hosts the hand's fingers")
+    pds = {}
     for name in PD_NODES:
-        nodes.append(PdFinger(bridge=bridge, use_global_arguments=False,
-                              cli_args=_cli(files, over, pd_keys) + ["-r", f"__node:={name}"]))
+        pds[name.split("_", 1)[1]] = pd = PdFinger(bridge=bridge, use_global_arguments=False,
+                                                   cli_args=_cli(files, over, pd_keys) + ["-r", f"__node:={name}"])
+        nodes.append(pd)
+    if with_ff:
+        nodes.append(FFFingers(local_pd=pds, use_global_arguments=False,
+                               cli_args=_cli(files, over, ff_keys) + ["-r", "__node:=ff_fingers"]))
+
+
+def _params(with_ff: bool):
+    out, seen = [], set()
+    for p in list(BRIDGE_PARAMS) + list(PD_PARAMS) + (list(FF_PARAMS) if with_ff else []):
+        if p.name not in seen:
+            seen.add(p.name)
+            out.append(p)
+    return out
 
 
 def main(argv=None):
     argv = list(sys.argv if argv is None else argv)
-    params = list(BRIDGE_PARAMS) + [p for p in PD_PARAMS if p.name not in {b.name for b in BRIDGE_PARAMS}]
-    sys.exit(run_node(lambda nodes: build(nodes, argv), "sim_pd_fingers", SUMMARY, params, argv, several=True))
+    sys.exit(run_node(lambda nodes: build(nodes, argv), "sim_pd_fingers", SUMMARY, _params(False), argv,
+                      several=True))
+
+
+def main_with_ff(argv=None):
+    """sim_fingers: sim_bridge, pd_left, pd_right and ff_fingers in one process, every edge below
+    the hand level a function call; only ct_hand (100 Hz) is across DDS."""
+    argv = list(sys.argv if argv is None else argv)
+    sys.exit(run_node(lambda nodes: build(nodes, argv, with_ff=True), "sim_fingers",
+                      "sim_fingers: sim_bridge, both PD levels and the feedforward level in one process, one executor",
+                      _params(True), argv, several=True))
 
 
 if __name__ == "__main__":

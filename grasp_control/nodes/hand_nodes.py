@@ -24,7 +24,7 @@ from grasp_control.hand.tree import (FINGERTIP_NAMES, HIERARCHIES, BoxAngle, Han
                                      fingers_level, hand_level)
 from grasp_control.nodes.common import ConfigError, Param, run_node
 from grasp_control.nodes.level import LEVEL_PARAMS, LevelNode, with_defaults
-from grasp_control.nodes.proxies import JointLeafProxy, LocalLeaf, StateProxy
+from grasp_control.nodes.proxies import JointLeafProxy, LocalLeaf, LocalStateProxy, StateProxy
 from grasp_control.primitives import PD, control
 from grasp_control.primitives.state import Expected
 from sim_bridge import model_path
@@ -95,11 +95,21 @@ class FFFingers(LevelNode):
     PARAMS = FF_PARAMS
     SUMMARY = "ff_fingers: CONTROL(ATTACH(J, I, f, nil, pd_left, pd_right), feed-forward)"
 
-    def __init__(self):
-        super().__init__("ff_fingers")
+    def __init__(self, local_pd=None, **node_kw):
+        """``local_pd``: {'left': PdFinger, 'right': PdFinger} in this process (sim_fingers),
+        reached by function calls; None: the /pd_<side>/state and /pd_<side>/expected topics."""
+        super().__init__("ff_fingers", **node_kw)
         self.hand = _hand(self)
-        self.proxies = [StateProxy(self, f"pd_{s}", self.hand.finger_joint_names(s), qos=self.qos)
-                        for s in ("left", "right")]
+        if local_pd is None:
+            self.proxies = [StateProxy(self, f"pd_{s}", self.hand.finger_joint_names(s), qos=self.qos)
+                            for s in ("left", "right")]
+        else:
+            self.proxies = []
+            for s in ("left", "right"):
+                pd = local_pd[s]
+                px = LocalStateProxy(self, pd.get_name(), self.hand.finger_joint_names(s), sink=pd.take_expected)
+                pd.local_parent = px
+                self.proxies.append(px)
         self.attach_daughters(self.proxies)
 
     def build(self):

@@ -73,6 +73,7 @@ class LevelNode(GraspNode):
         # ~1 % of its rate.)
         self.qos = RELIABLE_10 if self.lockstep else BEST_EFFORT_1
         self.daughters: list = []
+        self.local_parent = None  # a LocalStateProxy of the parent node, when it is in this process
         self.root = None          # the hosted (controlled) robot
         self.top = None           # robot whose rd() is published up
         self.state_pub = self.create_publisher(RobotState, p["state_topic"], self.qos)
@@ -153,7 +154,7 @@ class LevelNode(GraspNode):
         if self._matched:
             return True
         ok = all(d.connected() for d in self.daughters)
-        if self.p["parent_rate"] > 0:
+        if self.p["parent_rate"] > 0 and self.local_parent is None:
             ok = ok and self.state_pub.get_subscription_count() > 0
         if ok:
             self._matched = True
@@ -168,9 +169,13 @@ class LevelNode(GraspNode):
     def _publish_state(self, t: float) -> None:
         r = self.top
         s = r.rd()
-        self.state_pub.publish(state_to_msg(s, r.M(), r.C(), r.N(),
-                                            internal_force_names=r.internal_force_names,
+        M, C, N = r.M(), r.C(), r.N()
+        # the state message first (observers, bags), then a parent in this process (which may
+        # run and answer inside push)
+        self.state_pub.publish(state_to_msg(s, M, C, N, internal_force_names=r.internal_force_names,
                                             internal_velocity_names=r.internal_velocity_names))
+        if self.local_parent is not None:
+            self.local_parent.push(s, M, C, N)
 
     # ------------------------------------------------------------------ parent's expected state
     def _on_expected(self, msg: ExpectedState) -> None:
@@ -182,6 +187,13 @@ class LevelNode(GraspNode):
                                   n_internal_velocity=len(r.internal_velocity_names) or None)
         except BadMessage as exc:
             self.reject("expected", str(exc))
+            return
+        self.take_expected(e)
+
+    def take_expected(self, e: Expected) -> None:
+        """The parent's expected state (from the topic, or by function call from a parent node
+        in this process)."""
+        if self.root is None:
             return
         self.parent_msg = e
         self.parent_wall = time.monotonic()

@@ -28,7 +28,7 @@ from grasp_control.nodes.msgs import (BadMessage, check_array, check_names, expe
 from grasp_control.primitives.robot import Robot
 from grasp_control.primitives.state import Expected, State
 
-__all__ = ["StateProxy", "JointLeafProxy", "LocalLeaf"]
+__all__ = ["StateProxy", "LocalStateProxy", "JointLeafProxy", "LocalLeaf"]
 
 
 class _Proxy(Robot):
@@ -97,6 +97,44 @@ class StateProxy(_Proxy):
     def describe(self) -> str:
         return f"{self.name}: PROXY of another node ({self.state_topic} up, {self.expected_topic} down), " \
                f"dims {self._dims()}"
+
+
+class LocalStateProxy(_Proxy):
+    """A daughter LEVEL hosted by another node in the same process (sim_fingers): the daughter
+    node hands its state and dynamics over with :meth:`push` and ``wr()`` hands the expected
+    state straight to ``sink(expected)`` — the daughter's ``take_expected``. Same contract as
+    :class:`StateProxy`, function calls instead of /<name>/state and /<name>/expected."""
+
+    def __init__(self, node, name: str, names: Sequence[str], *, sink: Callable, internal_force_names=(),
+                 internal_velocity_names=()):
+        super().__init__(node, name, names, internal_force_names, internal_velocity_names)
+        self._sink = sink
+        self._dyn = (None, None, None)
+
+    def connected(self) -> bool:
+        return True
+
+    def push(self, state: State, M, C, N) -> None:
+        self._dyn = (M, C, N)
+        self.latest = State(state.t, state.x, state.xd, state.xdd, state.F, state.Fi, state.xdi, self.names)
+        self.received += 1
+        if self.on_message is not None:
+            self.on_message(self.latest)
+
+    def _M(self):
+        return self._dyn[0]
+
+    def _C(self):
+        return self._dyn[1]
+
+    def _N(self):
+        return self._dyn[2]
+
+    def wr(self, e: Expected) -> None:
+        self._sink(Expected(e.t, e.x, e.xd, e.xdd, e.F, e.Fi, e.xdi, self.names))
+
+    def describe(self) -> str:
+        return f"{self.name}: PROXY of a node in this process (function calls), dims {self._dims()}"
 
 
 class _Leaf(_Proxy):

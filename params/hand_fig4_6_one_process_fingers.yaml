@@ -1,0 +1,55 @@
+# The Fig. 4.6 tree of params/hand_fig4_6.yaml with the simulator, both PD finger levels and the
+# feedforward level in ONE process (sim_fingers: four nodes, one executor; every edge below the
+# hand level is a function call, see grasp_control/nodes/colocated.py); ct_hand is a separate
+# process. Same nodes, parameters, topics and /diagnostics as the all-separate tree.
+# Start it with:  bringup params/hand_fig4_6_one_process_fingers.yaml [--duration 10] [--mode lockstep|realtime]
+bringup:
+  ros__parameters:
+    processes: ["ct_hand:ct_hand", "sim_fingers:sim_bridge"]
+sim_bridge:
+  ros__parameters:
+    scenario: hand
+    mode: lockstep
+    duration: 10.0
+    clock_rate: 100.0
+    contacts_rate: 250.0
+pd_left:
+  ros__parameters:
+    side: left
+    parent_timeout: 1.0
+    mode: lockstep
+    rate: 1000.0
+    parent_rate: 500.0
+    Kp: 2.0
+    Kv: 0.02
+pd_right:
+  ros__parameters:
+    side: right
+    parent_timeout: 1.0
+    mode: lockstep
+    rate: 1000.0
+    parent_rate: 500.0
+    Kp: 2.0
+    Kv: 0.02
+ff_fingers:
+  ros__parameters:
+    parent_timeout: 0.5
+    mode: lockstep
+    rate: 500.0
+    parent_rate: 100.0
+ct_hand:
+  ros__parameters:
+    hierarchy: fig4.6
+    mode: lockstep
+    rate: 100.0
+    parent_rate: 0.0
+    state_topic: /hand/state
+    expected_topic: /hand/desired
+    Kp: [400.0, 400.0, 400.0]
+    Kv: [40.0, 40.0, 40.0]
+    squeeze: 1.5
+    cone_margin: 0.2
+    trajectory: lift_rotate
+    delta: [0.0, 0.02, 0.17453292519943295]
+    start_time: 0.5
+    move_duration: 1.0
