@@ -7,7 +7,7 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 usage() {
   cat <<USAGE
 usage: ./run_hand.sh [--hierarchy fig4.6|ct_top|pd_only] [--duration SIM_SECONDS] [--mode lockstep|realtime]
-                     [--colocated] [--record BAG_DIR] [--json PATH]
+                     [--colocated | --colocated-ff] [--record BAG_DIR] [--json PATH]
 
 Runs the planar two-fingered hand (Murray 1990, Fig. 4.5) in MuJoCo under the chosen control
 hierarchy, one ROS 2 node per primitive level, and prints the box tracking error against ground
@@ -18,6 +18,8 @@ truth, the smallest friction-cone margin and the achieved rate of every level.
   --mode       lockstep (deterministic; default) or realtime (wall-clock paced)
   --colocated  fig4.6 only: sim_bridge and both PD levels as three nodes in one process
                (params/hand_fig4_6_colocated.yaml; ~2x faster lockstep, same results bit for bit)
+  --colocated-ff  fig4.6 only: ff_fingers in that process too, only ct_hand separate
+               (params/hand_fig4_6_one_process_fingers.yaml; same results bit for bit)
   --record     also record every topic into a rosbag2 MCAP bag
   --json       write the summary as JSON
 USAGE
@@ -30,15 +32,16 @@ while [[ $# -gt 0 ]]; do
     --duration) D="$2"; shift 2;;
     --mode) M="$2"; shift 2;;
     --colocated) C=1; shift;;
+    --colocated-ff) C=2; shift;;
     --record|--json) EXTRA+=("$1" "$2"); shift 2;;
     *) echo "run_hand.sh: unknown option $1" >&2; usage >&2; exit 2;;
   esac
 done
 case "$H" in fig4.6) P=hand_fig4_6;; ct_top) P=hand_ct_top;; pd_only) P=hand_pd_only;;
   *) echo "run_hand.sh: unknown hierarchy '$H' (fig4.6, ct_top, pd_only)" >&2; exit 2;; esac
-if [[ $C -eq 1 ]]; then
-  [[ "$H" == fig4.6 ]] || { echo "run_hand.sh: --colocated exists for --hierarchy fig4.6 only" >&2; exit 2; }
-  P=hand_fig4_6_colocated
+if [[ $C -ne 0 ]]; then
+  [[ "$H" == fig4.6 ]] || { echo "run_hand.sh: --colocated/--colocated-ff exist for --hierarchy fig4.6 only" >&2; exit 2; }
+  if [[ $C -eq 1 ]]; then P=hand_fig4_6_colocated; else P=hand_fig4_6_one_process_fingers; fi
 fi
 "$ROOT/setup.sh"
 # shellcheck disable=SC1091
