@@ -193,7 +193,7 @@ class SimBridge(GraspNode):
         self.create_subscription(WrenchStamped, "/sim/object_wrench", self._on_wrench, RELIABLE_10)
         self._wrench_cmd = None          # (fx, fy, tz) to apply before the next step
         # leaves hosted in this process (sim_pd_fingers): group -> LocalLeaf; their states are
-        # pushed by function call, their torques come back through _on_local_effort
+        # pushed by function call, their torques come back through on_local_effort
         self._hosted: dict = {}
         self._in_publish = False
         self._push_wall: dict[str, float] = {}
@@ -259,19 +259,28 @@ class SimBridge(GraspNode):
         except BadMessage as exc:
             self.reject(topic, str(exc))
             return
+        self._take_effort(group, msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec, tau, topic,
+                          defer=False)
+
+    def _take_effort(self, group: str, key: int, tau: np.ndarray, source: str, defer: bool) -> None:
+        """A validated effort of ``group`` answering the state stamped ``key`` (ns), from a topic
+        or from a leaf in this process. ``defer``: the answer comes from inside a leaf's tick, so
+        the step it completes is taken from the executor (guard condition), not from here."""
         if self.mode == "realtime":
             self._tau[group] = tau       # picked up by the stepping thread
             self._answered.add(group)
             return
-        key = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         if self._waiting and key == self._key:
             self._reply[group] = tau
             self._answered.add(group)
             if len(self._reply) == len(self.groups) and not self._in_publish:
-                self._lockstep_advance(timed_out=False)
+                if defer:
+                    self._advance_gc.trigger()
+                else:
+                    self._lockstep_advance(timed_out=False)
         elif self._started and key > self._key:
-            self.reject(topic, f"stamp {key * 1e-9:.9f} s answers no published state (pending t_k = "
-                               f"{self._key * 1e-9:.9f} s)")
+            self.reject(source, f"stamp {key * 1e-9:.9f} s answers no published state (pending t_k = "
+                                f"{self._key * 1e-9:.9f} s)")
         else:                            # before the start, or an answer to an earlier t_k (after a timeout)
             self.stale_efforts += 1
 
@@ -296,18 +305,7 @@ class SimBridge(GraspNode):
         t_push = self._push_wall.pop(group, None)
         if t_push is not None:
             self.hosted_latency.append(time.perf_counter() - t_push)
-        if self.mode == "realtime":
-            self._tau[group] = tau
-            self._answered.add(group)
-            return
-        key = int(round(t * 1e9))
-        if self._waiting and key == self._key:
-            self._reply[group] = tau
-            self._answered.add(group)
-            if len(self._reply) == len(self.groups) and not self._in_publish:
-                self._advance_gc.trigger()
-        else:
-            self.stale_efforts += 1
+        self._take_effort(group, int(round(t * 1e9)), tau, f"{group} (in-process leaf)", defer=True)
 
     def _on_wrench(self, msg: WrenchStamped) -> None:
         topic = "/sim/object_wrench"

@@ -59,12 +59,7 @@ def main(argv=None) -> int:
         print(f"arm_experiment: {exc}", file=sys.stderr)
         return 2
     metrics = {law: r.metrics for law, r in results.items()}
-    text = json.dumps(metrics, indent=2, sort_keys=True)
-    if args.json:
-        with open(args.json, "w") as f:
-            f.write(text + "\n")
-    else:
-        print(text)
+    _emit(metrics, args.json)
     if args.trace:
         for law, r in results.items():
             path = args.trace if len(results) == 1 else args.trace.replace(".npz", "") + f"_{law}.npz"
@@ -73,6 +68,16 @@ def main(argv=None) -> int:
         from grasp_control.arm.plot import plot_fig_3_2
         plot_fig_3_2({law: r.trace for law, r in results.items()}, args.plot)
     return 0
+
+
+def _emit(metrics: dict, path: str | None) -> None:
+    """The metrics as JSON: to ``path`` (--json) or stdout."""
+    text = json.dumps(metrics, indent=2, sort_keys=True)
+    if path:
+        with open(path, "w") as f:
+            f.write(text + "\n")
+    else:
+        print(text)
 
 
 def _from_bags(args) -> int:
@@ -89,12 +94,7 @@ def _from_bags(args) -> int:
     except (BagError, ValueError, OSError) as exc:
         print(f"arm_experiment: {exc}", file=sys.stderr)
         return 2
-    text = json.dumps(metrics, indent=2, sort_keys=True)
-    if args.json:
-        with open(args.json, "w") as f:
-            f.write(text + "\n")
-    else:
-        print(text)
+    _emit(metrics, args.json)
     return 0
 
 

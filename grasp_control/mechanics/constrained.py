@@ -40,7 +40,8 @@ from grasp_control.checks import matrix, vector
 from grasp_control.errors import DimensionError, SingularityError
 
 __all__ = ["ConstrainedDynamics", "constrained_dynamics", "block_diag_dynamics", "object_force",
-           "internal_force_basis", "align_rows", "joint_torques", "joint_torques_unchecked", "inverse_checked", "split_forces",
+           "internal_force_basis", "align_rows", "joint_torques", "joint_torques_unchecked", "inverse_checked",
+           "check_internal_force_basis", "split_forces",
            "cartesian_dynamics", "surface_following_dynamics", "COND_MAX"]
 
 #: Largest condition number of J (or of GGᵀ) accepted as "invertible".
@@ -255,14 +256,18 @@ def internal_force_basis(G, reference=None) -> np.ndarray:
     return align_rows(H, reference)
 
 
-def _check_H(H, G, fn: str) -> np.ndarray:
+def check_internal_force_basis(H, G, fn: str, what: str = "H") -> np.ndarray:
+    """H as a (dim N(G)) × m matrix with orthonormal rows spanning N(G) (eq. 3.9, 4.11), to
+    1e-8 (|GHᵀ| relative to the size of G); ValueError naming ``fn`` and ``what`` otherwise.
+    Cheap enough for every control tick (max-abs tests, no allclose)."""
     k = G.shape[1] - G.shape[0]
-    H = _mat(H, "H", fn, (k, G.shape[1]))
-    if k and (not np.allclose(H @ H.T, np.eye(k), atol=1e-8)
-              or not np.allclose(G @ H.T, 0.0, atol=1e-8 * max(1.0, np.abs(G).max()))):
-        raise ValueError(f"{fn}: H must have orthonormal rows spanning N(G) "
-                         f"(|HHᵀ − I| = {np.abs(H @ H.T - np.eye(k)).max():.2g}, "
-                         f"|GHᵀ| = {np.abs(G @ H.T).max():.2g})")
+    H = _mat(H, what, fn, (k, G.shape[1]))
+    if k:
+        err_o = np.abs(H @ H.T - np.eye(k)).max()
+        err_n = np.abs(G @ H.T).max()
+        if err_o > 1e-8 or err_n > 1e-8 * max(1.0, np.abs(G).max()):
+            raise ValueError(f"{fn}: {what} must have orthonormal rows spanning N(G) (eq. 4.11): "
+                             f"|HHᵀ − I| = {err_o:.2g}, |GHᵀ| = {err_n:.2g}")
     return H
 
 
@@ -283,7 +288,7 @@ def joint_torques(J, G, F_e, F_i=None, H=None) -> np.ndarray:
     F_e = _vecn(F_e, p, "F_e", fn)
     _full_row_rank(G, fn)
     if F_i is not None:
-        H = internal_force_basis(G) if H is None else _check_H(H, G, fn)
+        H = internal_force_basis(G) if H is None else check_internal_force_basis(H, G, fn)
         F_i = _vecn(F_i, H.shape[0], "F_i", fn)
     return joint_torques_unchecked(J, G.T @ np.linalg.inv(G @ G.T), F_e, F_i, H)
 
@@ -309,7 +314,7 @@ def split_forces(J, G, tau, H) -> tuple[np.ndarray, np.ndarray]:
     G = _mat(G, "G", fn, (None, J.shape[0]))
     tau = _vecn(tau, J.shape[1], "tau", fn)
     _full_row_rank(G, fn)
-    H = _check_H(H, G, fn)
+    H = check_internal_force_basis(H, G, fn)
     _check_invertible(J, fn)
     f = np.linalg.solve(J.T, tau)                                        # J⁻ᵀ τ
     return G @ f, H @ f

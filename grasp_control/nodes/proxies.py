@@ -49,8 +49,37 @@ class _Proxy(Robot):
     def refresh(self) -> None:   # the state is whatever arrived last; nothing to invalidate
         self._cache.clear()
 
+    def _deliver(self, state: State) -> None:
+        """A new state from the daughter (topic or function call): keep it, tell the level."""
+        self.latest = state
+        self.received += 1
+        if self.on_message is not None:
+            self.on_message(state)
 
-class StateProxy(_Proxy):
+
+class _LevelProxy(_Proxy):
+    """A daughter LEVEL in another node: its M, C, N are what it sent up with its state (None
+    when compensated below it)."""
+
+    def __init__(self, node, name, names, internal_force_names=(), internal_velocity_names=()):
+        super().__init__(node, name, names, internal_force_names, internal_velocity_names)
+        self._dyn = (None, None, None)
+
+    def push(self, state: State, M, C, N) -> None:
+        self._dyn = (M, C, N)
+        self._deliver(State(state.t, state.x, state.xd, state.xdd, state.F, state.Fi, state.xdi, self.names))
+
+    def _M(self):
+        return self._dyn[0]
+
+    def _C(self):
+        return self._dyn[1]
+
+    def _N(self):
+        return self._dyn[2]
+
+
+class StateProxy(_LevelProxy):
     """A daughter level running in another node (``/<name>/state`` up, ``/<name>/expected`` down)."""
 
     def __init__(self, node, name: str, names: Sequence[str], *, qos, internal_force_names=(),
@@ -61,7 +90,6 @@ class StateProxy(_Proxy):
         self.expected_topic = expected_topic or f"/{name}/expected"
         self._pub = node.create_publisher(ExpectedState, self.expected_topic, qos)
         self._sub = node.create_subscription(RobotState, self.state_topic, self._cb, qos)
-        self._dyn = (None, None, None)
 
     def connected(self) -> bool:
         return self._pub.get_subscription_count() > 0
@@ -76,20 +104,7 @@ class StateProxy(_Proxy):
         if s.M is not None and s.M.shape != (d, d):
             self.node.reject(self.state_topic, f"dynamics_dim {s.M.shape[0]}, expected {d}")
             return
-        self._dyn = (s.M, s.C, s.N)
-        self.latest = State(s.t, s.x, s.xd, s.xdd, s.F, s.Fi, s.xdi, self.names)
-        self.received += 1
-        if self.on_message is not None:
-            self.on_message(self.latest)
-
-    def _M(self):
-        return self._dyn[0]
-
-    def _C(self):
-        return self._dyn[1]
-
-    def _N(self):
-        return self._dyn[2]
+        self.push(s, s.M, s.C, s.N)
 
     def wr(self, e: Expected) -> None:
         self._pub.publish(expected_to_msg(Expected(e.t, e.x, e.xd, e.xdd, e.F, e.Fi, e.xdi, self.names)))
@@ -99,7 +114,7 @@ class StateProxy(_Proxy):
                f"dims {self._dims()}"
 
 
-class LocalStateProxy(_Proxy):
+class LocalStateProxy(_LevelProxy):
     """A daughter LEVEL hosted by another node in the same process (sim_fingers): the daughter
     node hands its state and dynamics over with :meth:`push` and ``wr()`` hands the expected
     state straight to ``sink(expected)`` — the daughter's ``take_expected``. Same contract as
@@ -109,26 +124,9 @@ class LocalStateProxy(_Proxy):
                  internal_velocity_names=()):
         super().__init__(node, name, names, internal_force_names, internal_velocity_names)
         self._sink = sink
-        self._dyn = (None, None, None)
 
     def connected(self) -> bool:
         return True
-
-    def push(self, state: State, M, C, N) -> None:
-        self._dyn = (M, C, N)
-        self.latest = State(state.t, state.x, state.xd, state.xdd, state.F, state.Fi, state.xdi, self.names)
-        self.received += 1
-        if self.on_message is not None:
-            self.on_message(self.latest)
-
-    def _M(self):
-        return self._dyn[0]
-
-    def _C(self):
-        return self._dyn[1]
-
-    def _N(self):
-        return self._dyn[2]
 
     def wr(self, e: Expected) -> None:
         self._sink(Expected(e.t, e.x, e.xd, e.xdd, e.F, e.Fi, e.xdi, self.names))
@@ -168,10 +166,7 @@ class LocalLeaf(_Leaf):
         return True
 
     def push(self, state: State) -> None:
-        self.latest = state
-        self.received += 1
-        if self.on_message is not None:
-            self.on_message(state)
+        self._deliver(state)
 
     def wr(self, e: Expected) -> None:
         if e.F is None:
@@ -211,10 +206,7 @@ class JointLeafProxy(_Leaf):
         except BadMessage as exc:
             self.node.reject(self.state_topic, str(exc))
             return
-        self.latest = State(stamp_to_s(msg.header.stamp), x, xd, None, F, None, None, self.names)
-        self.received += 1
-        if self.on_message is not None:
-            self.on_message(self.latest)
+        self._deliver(State(stamp_to_s(msg.header.stamp), x, xd, None, F, None, None, self.names))
 
     def wr(self, e: Expected) -> None:
         if e.F is None:

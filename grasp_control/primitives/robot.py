@@ -30,10 +30,10 @@ from typing import Sequence
 
 import numpy as np
 
-from grasp_control.checks import finite, matrix
+from grasp_control.checks import finite
 from grasp_control.errors import DimensionError, SingularityError
-from grasp_control.mechanics.constrained import (COND_MAX, internal_force_basis, inverse_checked,
-                                                 joint_torques_unchecked)
+from grasp_control.mechanics.constrained import (COND_MAX, check_internal_force_basis, internal_force_basis,
+                                                 inverse_checked, joint_torques_unchecked)
 from grasp_control.mechanics.redundancy import null_space_rows
 from grasp_control.primitives.state import Expected, State
 
@@ -384,13 +384,7 @@ class AttachedRobot(Robot):
         if self.n_internal_force == 0:
             return np.zeros((0, G.shape[1]))
         if self._Hf is not None:
-            H = matrix(self._Hf(q), f"ATTACH({self.name})", "H(q)", (self.n_internal_force, G.shape[1]))
-            k = H.shape[0]
-            err_o = np.abs(H @ H.T - np.eye(k)).max()
-            err_n = np.abs(G @ H.T).max()
-            if err_o > 1e-8 or err_n > 1e-8 * max(1.0, np.abs(G).max()):
-                raise PrimitiveError(f"ATTACH({self.name}): H(q) must have orthonormal rows spanning N(G) "
-                                     f"(eq. 4.11): |HHᵀ − I| = {err_o:.2g}, |GHᵀ| = {err_n:.2g}")
+            H = check_internal_force_basis(self._Hf(q), G, f"ATTACH({self.name})", "H(q)")
         else:
             H = internal_force_basis(G, reference=self._H_prev)
         self._H_prev = H
