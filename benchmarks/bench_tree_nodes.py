@@ -9,15 +9,20 @@ Measured in the same run:
      level from /diagnostics; CPU per node (psutil);
   3. lockstep real-time factor (sim seconds per wall second);
   2 and 3 with the five processes separate, with sim_bridge + both PD levels in one process
-  (sim_pd_fingers) and with the feedforward level in that process too (sim_fingers); with the
-  leaves in the bridge's process the state-to-effort latency is measured inside the bridge
-  (push → torque back).
+  (sim_pd_fingers) and with the feedforward level in that process too (sim_fingers); 2 also with
+  the real-time tree of params/hand_fig4_6_realtime.yaml. With the leaves in the bridge's process
+  the state-to-effort latency is measured inside the bridge (push → torque back, whole run).
+  Each real-time run also prints the box tracking error against ct_hand's desired trajectory
+  (a tree whose levels are on time but lose the grasp is no success) and, per level, how old
+  the parent's expected state was at its ticks.
 
-    . ./env.sh && python benchmarks/bench_tree_nodes.py [--seconds 10]
+    . ./env.sh && python benchmarks/bench_tree_nodes.py [--seconds 10] [--configs ...]
+        [--modes realtime lockstep] [--realtime-priority P ...]
 """
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import subprocess
 import sys
@@ -78,14 +83,19 @@ CONFIGS = {
     "separate": ("hand_fig4_6.yaml", SEPARATE, "5 processes"),
     "colocated": ("hand_fig4_6_colocated.yaml", COLOCATED, "bridge+PD in one process (sim_pd_fingers)"),
     "fingers": ("hand_fig4_6_one_process_fingers.yaml", FINGERS, "bridge+PD+ff in one process (sim_fingers)"),
+    "realtime": ("hand_fig4_6_realtime.yaml", COLOCATED, "real-time tree (params/hand_fig4_6_realtime.yaml: "
+                 "sim_pd_fingers, SCHED_FIFO 50, ff 200 Hz, ct Kp 100)"),
 }
+LOCKSTEP_CONFIGS = ("separate", "colocated", "fingers")   # the real-time tree's changes are for real time
 
 
-def start_tree(mode, duration, logdir, config="separate"):
+def start_tree(mode, duration, logdir, config="separate", bridge_args=()):
     procs = {}
     params = REPO / "params" / CONFIGS[config][0]
     for exe, name in CONFIGS[config][1]:
-        extra = ["-p", f"mode:={mode}"] + (["-p", f"duration:={duration}"] if name == "sim_bridge" else [])
+        extra = ["-p", f"mode:={mode}"]
+        if name == "sim_bridge":
+            extra += ["-p", f"duration:={duration}", *bridge_args]
         procs[name] = H.NodeProcess(exe, "--ros-args", "-r", f"__node:={name}", "--params-file",
                                     str(params), *extra, name=name, log_dir=logdir)
     return procs
@@ -111,12 +121,12 @@ def _loops(msgs, t_from):
     return tot, last
 
 
-def realtime_run(obs, seconds, logdir, floor50, floor99, config):
+def realtime_run(obs, seconds, logdir, floor50, floor99, config, priority=None):
     import psutil
     from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
-    tag = "realtime, " + CONFIGS[config][2]
+    tag = "realtime, " + CONFIGS[config][2] + ("" if priority is None else f", realtime_priority {priority}")
     colocated = config != "separate"
     be = QoSProfile(depth=2000, reliability=ReliabilityPolicy.BEST_EFFORT)
     recv = {"js": {}, "eff": {}}
@@ -128,9 +138,15 @@ def realtime_run(obs, seconds, logdir, floor50, floor99, config):
         recv["eff"].setdefault(round(m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec, 6), time.perf_counter())
     subs = [obs.node.create_subscription(JointState, "/left/joint_states", on_js, be),
             obs.node.create_subscription(JointState, "/left/effort_command", on_eff, be)]
+    from geometry_msgs.msg import PoseStamped
+    from grasp_control_msgs.msg import ExpectedState
     obs.subscribe("/diagnostics", DiagnosticArray)
-    obs.clear("/diagnostics")
-    procs = start_tree("realtime", seconds, logdir, config)
+    obs.subscribe("/sim/object_pose", PoseStamped)
+    obs.subscribe("/ct_hand/desired", ExpectedState)
+    for topic in ("/diagnostics", "/sim/object_pose", "/ct_hand/desired"):
+        obs.clear(topic)
+    procs = start_tree("realtime", seconds, logdir, config,
+                       bridge_args=() if priority is None else ["-p", f"realtime_priority:={priority}"])
     ps = {n: psutil.Process(p.pid) for n, p in procs.items()}
     time.sleep(6.0)
     for p in ps.values():
@@ -170,13 +186,31 @@ def realtime_run(obs, seconds, logdir, floor50, floor99, config):
             print(f"[{tag}] {name:12s} {base}: {float(kv.get(base + '.achieved_rate_hz', 'nan')):7.1f} Hz (nominal "
                   f"{float(kv.get(base + '.nominal_rate_hz', 'nan')):.0f}), on time (period ≤ 1.5 T) "
                   f"{100 * on_time:.2f} % of {ticks:.0f} ticks, lateness mean {float(kv.get(base + '.lateness_mean_ms', 'nan')):.3f} ms, "
-                  f"exec mean {float(kv.get(base + '.exec_time_mean_us', 'nan')):.0f} µs")
+                  f"exec mean {float(kv.get(base + '.exec_time_mean_us', 'nan')):.0f} µs"
+                  + (f", parent's expected state {float(kv['parent_age_mean_ms']):.1f} ms old on average (max "
+                     f"{float(kv['parent_age_max_ms']):.1f})" if "parent_age_mean_ms" in kv else ""))
+    err = _tracking(obs)
+    if err:
+        print(f"[{tag}] box tracking vs ct_hand's desired: max {1e3 * err['position_error_max_m']:.2f} mm, "
+              f"angle max {math.degrees(err['angle_error_max_rad']):.2f}° ({err['samples']} poses)"
+              + ("  ← the grasp was lost" if err["position_error_max_m"] > 5e-3 else ""))
     for n, c in cpu.items():
         print(f"[{tag}] CPU {n:12s} {c:5.1f} % of a core (over {dt_cpu:.1f} s)")
     for p in procs.values():
         p.stop()
     for sub in subs:
         obs.node.destroy_subscription(sub)
+
+
+def _tracking(obs) -> dict:
+    from grasp_control.tools.bringup import tracking_errors
+
+    def t(h):
+        return h.stamp.sec + 1e-9 * h.stamp.nanosec
+    poses = [(t(m.header), m.pose.position.x, m.pose.position.y,
+              2.0 * math.atan2(m.pose.orientation.z, m.pose.orientation.w)) for m in obs.messages("/sim/object_pose")]
+    ref = [(t(m.header), *m.position) for m in obs.messages("/ct_hand/desired") if len(m.position) == 3]
+    return tracking_errors(poses, ref) if poses and ref else {}
 
 
 def lockstep_rtf(obs, seconds, logdir, config):
@@ -198,6 +232,14 @@ def lockstep_rtf(obs, seconds, logdir, config):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--seconds", type=float, default=10.0, help="sim seconds per tree run")
+    ap.add_argument("--configs", nargs="+", choices=tuple(CONFIGS), default=None,
+                    help="tree configurations to run (default: all in real time, all but 'realtime' in lockstep)")
+    ap.add_argument("--modes", nargs="+", choices=("realtime", "lockstep"), default=["realtime", "lockstep"],
+                    help="modes to run (default: both)")
+    ap.add_argument("--realtime-priority", type=int, nargs="+", default=[None], metavar="P",
+                    help="realtime runs: override the bridge's realtime_priority (SCHED_FIFO of its stepping "
+                         "thread; 0 = ordinary scheduling); several values = one run each (default: the params "
+                         "file's)")
     a = ap.parse_args()
     from geometry_msgs.msg import PoseStamped
     logdir = Path("/tmp/bench_tree_nodes")
@@ -208,9 +250,10 @@ def main():
     print(f"[floor] rclpy round trip between two processes (reliable, depth 10): p50 {1e6 * floor50:.0f} µs, "
           f"p99 {1e6 * floor99:.0f} µs, n={rt.size}")
     obs.subscribe("/sim/object_pose", PoseStamped)
-    for config in CONFIGS:
-        realtime_run(obs, a.seconds, logdir, floor50, floor99, config)
-    for config in CONFIGS:
+    for config in (a.configs or CONFIGS) if "realtime" in a.modes else ():
+        for prio in a.realtime_priority:
+            realtime_run(obs, a.seconds, logdir, floor50, floor99, config, prio)
+    for config in (a.configs or LOCKSTEP_CONFIGS) if "lockstep" in a.modes else ():
         rtf, sim, wall = lockstep_rtf(obs, a.seconds, logdir, config)
         print(f"[lockstep] real-time factor, {CONFIGS[config][2]}: {rtf:.3f} ({sim:.2f} sim s in {wall:.1f} wall s)")
     obs.close()

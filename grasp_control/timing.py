@@ -8,6 +8,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 
 @dataclass
 class RunningStats:
@@ -90,3 +92,32 @@ class LoopStats:
         self.missed = 0
         self.ticks = 0
         self._last_start = last
+
+
+class Histogram:
+    """Counts of a non-negative scalar stream (e.g. latencies in s) in ``n`` bins of width
+    ``resolution`` (the last bin holds everything beyond): O(1) per sample and O(n) memory, so a
+    real-time loop can record every sample of a whole run and report its percentiles at any
+    time without copying or sorting the samples."""
+
+    def __init__(self, resolution: float = 1e-6, n: int = 100_000):
+        if not (resolution > 0 and math.isfinite(resolution)) or n < 2:
+            raise ValueError(f"Histogram: resolution must be positive and finite and n >= 2, got "
+                             f"{resolution!r}, {n!r}")
+        self.resolution, self.counts, self.n = resolution, np.zeros(int(n), dtype=np.int64), 0
+
+    def add(self, x: float) -> None:
+        i = int(x / self.resolution) if x > 0 else 0
+        self.counts[i if i < self.counts.size else -1] += 1
+        self.n += 1
+
+    def percentile(self, q: float) -> float:
+        """The q-th percentile (0-100), as the upper edge of the bin that holds it (so it is at
+        most one resolution above the exact order statistic); nan when empty."""
+        if not 0.0 <= q <= 100.0:
+            raise ValueError(f"Histogram.percentile: q must be in [0, 100], got {q!r}")
+        if self.n == 0:
+            return math.nan
+        rank = max(1, math.ceil(q / 100.0 * self.n))
+        i = int(np.searchsorted(np.cumsum(self.counts), rank))
+        return (i + 1) * self.resolution

@@ -32,7 +32,12 @@ have arrived (driven from the effort callbacks, so the executor is never blocked
 ``lockstep_timeout`` wall seconds with the previous efforts (WARN).  ``realtime``: a daemon
 thread steps on absolute wall-clock deadlines k*dt with the latest efforts, once every leaf
 has answered the state at t_0 (until then the plant is held and t_0 re-published; each level
-starts once its parent has spoken, so the whole tree is up before the clock runs).
+starts once its parent has spoken, so the whole tree is up before the clock runs). Each realtime
+step publishes the leaves' states first (hosted PD levels tick inside), then lets the hosted
+levels report up and take their inputs, then publishes what only observers need, staggered:
+/sim/contacts at the steps k ≡ 1, the pose at k ≡ 2, the hosted leaves' joint states at k ≡ 3
+(mod the contacts period) and /clock at k ≡ 4 (mod its period), where lockstep publishes them
+all at k ≡ 0. ``realtime_priority`` puts the stepping thread under SCHED_FIFO.
 
 Leaves in this process (``sim_pd_fingers``, :meth:`SimBridge.host_leaf`): the same protocol with
 function calls instead of the two JointState topics of the group.
@@ -40,10 +45,10 @@ function calls instead of the two JointState topics of the group.
 from __future__ import annotations
 
 import math
+import os
 import sys
 import threading
 import time
-from collections import deque
 
 import numpy as np
 import rclpy
@@ -58,7 +63,7 @@ from grasp_control.nodes.common import (BEST_EFFORT_1, OK, RELIABLE_10, WARN, Co
                                         run_node)
 from grasp_control.nodes.msgs import BadMessage, check_array, check_names, ns_to_s
 from grasp_control.primitives.state import State
-from grasp_control.timing import RunningStats
+from grasp_control.timing import Histogram, RunningStats
 from grasp_control_msgs.msg import Contact, ContactArray
 from sim_bridge import model_path
 from sim_bridge.plant import Plant, WallRelease
@@ -93,6 +98,10 @@ PARAMS = [
     Param("runaway_limit", float, 0.05, "after the wall's removal: end the run (exit 0, the reason on stderr "
           "and /diagnostics) once the tool is farther than this (m) along y from where it was at the "
           "removal; 0 = no guard", range=(0.0, 100.0)),
+    Param("realtime_priority", int, 0, "realtime: run the stepping thread (and the leaves it hosts) under "
+          "SCHED_FIFO at this priority, 1-99, and shorten the interpreter's GIL switch interval to 0.1 ms so "
+          "the executor thread yields to it quickly (needs root, CAP_SYS_NICE or an rtprio limit; refused with "
+          "an error otherwise); 0 = ordinary scheduling", range=(0, 99)),
     Param("wait_for_leaves", bool, True, "realtime: before the clock runs, wait until every leaf's topics are "
           "connected and every leaf answered the state at t_0 (the whole tree is up); false = start after "
           "start_delay whatever is listening (e.g. the bridge alone)"),
@@ -102,7 +111,9 @@ PARAMS = [
 ]
 SUMMARY = __doc__.strip().splitlines()[0]
 
-CLOCK_QOS = BEST_EFFORT_1          # like `ros2 bag play --clock`: best effort, keep_last 1
+CLOCK_QOS = BEST_EFFORT_1
+HOUSEKEEPING_BUDGET = 4e-4      # s: a realtime step shorter than this so far has room for a report
+HOUSEKEEPING_OVERDUE = 0.1      # s: ... and a report this late goes out in any step          # like `ros2 bag play --clock`: best effort, keep_last 1
 
 
 def _set_stamp(stamp, ns: int) -> None:
@@ -173,6 +184,13 @@ class SimBridge(GraspNode):
         self.clock_every = _every(p["clock_rate"], self.dt)
         self.contacts_every = _every(p["contacts_rate"], self.dt)
         self.decimation = p["state_decimation"]
+        # step phase of each periodic publication: lockstep publishes them all at the steps
+        # k ≡ 0; realtime staggers them over the steps after (clock, pose, contacts and the
+        # hosted leaves' states for observers, ~0.1–0.2 ms each in rclpy), so that no one step
+        # carries them all on top of the levels' own traffic at k ≡ 0 (a step longer than 1.5 dt
+        # makes the next PD tick late)
+        phases = (0, 0, 0, 0) if self.mode == "lockstep" else (4, 2, 1, 3)
+        self._phase = dict(zip(("clock", "pose", "contacts", "observed"), phases))
 
         lockstep = self.mode == "lockstep"
         state_qos = RELIABLE_10 if lockstep else BEST_EFFORT_1
@@ -195,9 +213,11 @@ class SimBridge(GraspNode):
         # leaves hosted in this process (sim_pd_fingers): group -> LocalLeaf; their states are
         # pushed by function call, their torques come back through on_local_effort
         self._hosted: dict = {}
+        self._polls: list = []           # realtime: inputs of hosted levels, taken by the stepping thread
+        self._housekept: list = []       # realtime: nodes whose /diagnostics the stepping thread publishes
         self._in_publish = False
         self._push_wall: dict[str, float] = {}
-        self.hosted_latency: deque = deque(maxlen=100_000)   # state pushed -> torque back (s)
+        self.hosted_latency = Histogram(1e-6, 100_000)   # state pushed -> torque back (s), 1 µs bins
         # the last answer of a step arriving from inside a hosted leaf's tick (after its parent's
         # expected state came in): advance from the executor, not from inside that tick
         self._advance_gc = self.create_guard_condition(lambda: self._lockstep_advance(timed_out=False))
@@ -232,9 +252,26 @@ class SimBridge(GraspNode):
             self.stats = self.loop("step", self.dt)
             self._stop = threading.Event()
             self._finish_gc = self.create_guard_condition(self._finish)
+            self.defer_diagnostics()
+            self._housekept.append(self)
             self._thread = threading.Thread(target=self._realtime_loop, name="sim_bridge_realtime", daemon=True)
             self._thread.start()
+            if p["realtime_priority"] > 0:
+                self._set_priority(p["realtime_priority"])
             self.set_status(OK, "starting")
+
+    def _set_priority(self, prio: int) -> None:
+        """SCHED_FIFO for the stepping thread (Linux: per thread, by its id); the GIL switch
+        interval bounds how long the executor thread can keep it waiting for the interpreter."""
+        try:
+            os.sched_setscheduler(self._thread.native_id, os.SCHED_FIFO, os.sched_param(prio))
+        except (PermissionError, OSError, AttributeError) as exc:
+            self._stop.set()
+            raise ConfigError(f"parameter 'realtime_priority' = {prio}: cannot run the stepping thread under "
+                              f"SCHED_FIFO ({exc}); it needs root, CAP_SYS_NICE or an rtprio limit "
+                              f"(ulimit -r), or set it to 0") from None
+        sys.setswitchinterval(1e-4)
+        self.get_logger().info(f"realtime: stepping thread under SCHED_FIFO priority {prio}")
 
     @staticmethod
     def _probe(fn) -> bool:
@@ -285,16 +322,29 @@ class SimBridge(GraspNode):
             self.stale_efforts += 1
 
     # ------------------------------------------------------------------ leaves in this process
-    def host_leaf(self, group: str, leaf) -> None:
+    def host_leaf(self, group: str, leaf, level=None) -> None:
         """Serve ``group`` to a leaf robot in this process (``grasp_control.nodes.proxies.LocalLeaf``)
         instead of over /<group>/joint_states and /<group>/effort_command: the lockstep protocol
         is the same, the two DDS hops per step become function calls. The group's joint states
-        are still published for observers, at ``contacts_rate``."""
+        are still published for observers, at ``contacts_rate``.
+
+        ``level``: realtime, the level node above the leaf, driven by the stepping thread: its
+        ``poll()`` once every hosted leaf has its state of the step (the level publishes its
+        report of the tick and takes its own inputs for the next one there, instead of from the
+        executor) and its /diagnostics in a step with time to spare. The whole 1 kHz loop runs in
+        the one thread, and the executor thread stays idle."""
         if group not in self.groups:
             raise ConfigError(f"sim_bridge: cannot host leaf {group!r}: the model's groups are {sorted(self.groups)}")
         if self._started:
             raise RuntimeError("sim_bridge.host_leaf: the simulation has started")
+        if level is not None and level.lockstep != (self.mode == "lockstep"):
+            raise ConfigError(f"parameter 'mode': sim_bridge runs in {self.mode} but {level.get_name()} in "
+                              f"{level.p['mode']}; nodes sharing the simulator's process must agree")
         self._hosted[group] = leaf
+        if level is not None and self.mode == "realtime":
+            self._polls.append(level.poll)
+            level.defer_diagnostics()
+            self._housekept.append(level)
 
     def on_local_effort(self, group: str, t: float, tau: np.ndarray) -> None:
         """The torque of a hosted leaf for the state stamped t (s) (LocalLeaf's sink)."""
@@ -304,7 +354,7 @@ class SimBridge(GraspNode):
             return
         t_push = self._push_wall.pop(group, None)
         if t_push is not None:
-            self.hosted_latency.append(time.perf_counter() - t_push)
+            self.hosted_latency.add(time.perf_counter() - t_push)
         self._take_effort(group, int(round(t * 1e9)), tau, f"{group} (in-process leaf)", defer=True)
 
     def _on_wrench(self, msg: WrenchStamped) -> None:
@@ -322,8 +372,9 @@ class SimBridge(GraspNode):
     def _stamp_ns(self) -> int:
         return self.t0_ns + self.k * self.dt_ns
 
-    def _step_once(self) -> None:
-        """Apply the held torques and pending wrench, advance one dt, publish what is due."""
+    def _step_once(self, publish: bool = True) -> None:
+        """Apply the held torques and pending wrench, advance one dt, publish what is due
+        (``publish=False``: the caller publishes it, with :meth:`_publish_periodic`)."""
         plant = self.plant
         for g, tau in self._tau.items():
             plant.set_torque(g, tau)
@@ -342,7 +393,8 @@ class SimBridge(GraspNode):
             self._diag_gc.trigger()      # report it now (in the executor thread), not at the next period
         plant.step()
         self.k += 1
-        self._publish_periodic()
+        if publish:
+            self._publish_periodic()
         if wall is not None and not wall.present and self.stop_reason is None and self.p["runaway_limit"] > 0.0:
             moved = wall.moved_since_release()
             if moved > self.p["runaway_limit"]:
@@ -352,36 +404,46 @@ class SimBridge(GraspNode):
                 print(f"sim_bridge: {self.stop_reason}; ending the run", file=sys.stderr, flush=True)
                 self.set_status(WARN, f"ended early: {self.stop_reason}")
 
+    def _due(self, what: str, every: int) -> bool:
+        """Is the periodic publication ``what`` due at step k (every ``every`` steps, at its phase)?"""
+        return self.k % every == self._phase[what] % every
+
     def _publish_periodic(self) -> None:
-        ns = None
-        if self.k % self.clock_every == 0:
-            ns = self._stamp_ns()
+        ns = self._stamp_ns()
+        if self._due("clock", self.clock_every):
             c = ClockMsg()
             _set_stamp(c.clock, ns)
             self._clock_pub.publish(c)
-        if self.k % self.contacts_every == 0:
-            ns = self._stamp_ns() if ns is None else ns
-            self._publish_ground_truth(ns)
+        if self._due("pose", self.contacts_every):
+            self._publish_pose(ns)
+        if self._due("contacts", self.contacts_every):
+            self._publish_contacts(ns)
 
     def _publish_states(self) -> None:
         ns = self._stamp_ns()
         plant = self.plant
         hosted = self._hosted
-        observe = self.k % self.contacts_every == 0
-        for g, pub in self._state_pub.items():
-            q, v = plant.joint_state(g)
+        observe = self._due("observed", self.contacts_every)
+        states = {g: (*plant.joint_state(g), plant.applied_torque(g)) for g in self._state_pub}
+        for g, (q, v, tau) in states.items():   # the leaves in this process first: they tick inside push
             if g in hosted:
                 self._push_wall[g] = time.perf_counter()
-                hosted[g].push(State(ns_to_s(ns), q, v, None, plant.applied_torque(g), None, None, self._names[g]))
-                if not observe:
-                    continue
+                hosted[g].push(State(ns_to_s(ns), q, v, None, tau, None, None, self._names[g]))
+        for g, pub in self._state_pub.items():
+            if g in hosted and not observe:
+                continue
+            q, v, tau = states[g]
             m = JointState()
             _set_stamp(m.header.stamp, ns)
             m.name = self._names[g]
-            m.position, m.velocity, m.effort = q.tolist(), v.tolist(), plant.applied_torque(g).tolist()
+            m.position, m.velocity, m.effort = q.tolist(), v.tolist(), tau.tolist()
             pub.publish(m)
 
     def _publish_ground_truth(self, ns: int) -> None:
+        self._publish_pose(ns)
+        self._publish_contacts(ns)
+
+    def _publish_pose(self, ns: int) -> None:
         plant = self.plant
         if self._object_pub is not None:
             x, y, th = plant.object_pose()
@@ -401,11 +463,13 @@ class SimBridge(GraspNode):
             m.pose.orientation.x, m.pose.orientation.y = float(qx), float(qy)
             m.pose.orientation.z, m.pose.orientation.w = float(qz), float(qw)
             self._tool_pub.publish(m)
+
+    def _publish_contacts(self, ns: int) -> None:
         arr = ContactArray()
         _set_stamp(arr.header.stamp, ns)
         arr.header.frame_id = "world"
         nan = math.nan
-        for c in plant.contacts():
+        for c in self.plant.contacts():
             cm = Contact(name=c.name, active=bool(c.active), friction_coefficient=float(c.mu))
             cm.position.x, cm.position.y, cm.position.z = (float(v) for v in c.position)
             cm.normal.x, cm.normal.y, cm.normal.z = (float(v) for v in c.normal)
@@ -415,6 +479,22 @@ class SimBridge(GraspNode):
                 cm.normal_force = cm.tangent_force = cm.cone_margin = nan
             arr.contacts.append(cm)
         self._contacts_pub.publish(arr)
+
+    def _housekeeping(self, step_start: float | None) -> None:
+        """Realtime, in the stepping thread: publish at most one due /diagnostics report (of
+        this node or a hosted level), in a step that took less than HOUSEKEEPING_BUDGET so far,
+        or once it is HOUSEKEEPING_OVERDUE late whatever the step took (``step_start`` None: not
+        stepping yet)."""
+        now = time.monotonic()
+        spare = step_start is None or time.perf_counter() - step_start < HOUSEKEEPING_BUDGET
+        for n in self._housekept:
+            if n.diagnostics_due(now) and (spare or n.diagnostics_due(now - HOUSEKEEPING_OVERDUE)):
+                n.publish_due_diagnostics(now)
+                return
+
+    def _poll_hosted(self) -> None:
+        for poll in self._polls:
+            poll()
 
     def _publish_initial(self) -> None:
         ns = self._stamp_ns()
@@ -519,12 +599,16 @@ class SimBridge(GraspNode):
             while self.p["wait_for_leaves"] and not self._ready():
                 if stop.wait(0.01) or not self.context.ok():
                     return
+                self._housekeeping(None)
             self._publish_initial()
+            self._poll_hosted()
             self._publish_states()
             t_pub = time.perf_counter()
             while self.p["wait_for_leaves"] and len(self._answered) < len(self.groups):
                 if stop.wait(0.005) or not self.context.ok():
                     return
+                self._poll_hosted()  # hosted levels: their parents' first messages, deferred ticks
+                self._housekeeping(None)
                 if time.perf_counter() - t_pub > 0.5:
                     never = sorted(g for g in self.groups if g not in self._answered)
                     self.set_status(WARN, f"realtime: waiting for the first efforts of {never}")
@@ -548,10 +632,16 @@ class SimBridge(GraspNode):
                 if late > 50 * dt:       # hopelessly behind (machine stalled): restart the schedule
                     self.overruns += 1
                     base, k0 = w0, self.k + 1
-                self._step_once()
+                # the leaves' states first (hosted PD levels tick inside), then the hosted
+                # levels' reports up and their inputs for the next step, then what only
+                # observers need
+                self._step_once(publish=False)
                 if self.k % self.decimation == 0:
                     self._publish_states()
+                self._poll_hosted()
+                self._publish_periodic()
                 self.stats.tick(w0, time.perf_counter())
+                self._housekeeping(w0)
                 if self._end_reached():
                     self._wall_end = time.perf_counter()
                     self._finish_gc.trigger()    # finish in the executor thread
@@ -635,11 +725,11 @@ class SimBridge(GraspNode):
                 vals.append(("wall_released_at", repr(w.released_at)))
         if self.stop_reason is not None:
             vals.append(("stopped", self.stop_reason))
-        if self._hosted and self.hosted_latency:
-            lat = np.array(list(self.hosted_latency))      # list(): one C-level copy (the sim thread appends)
-            vals += [("hosted_leaf_latency_p50_us", f"{1e6 * np.percentile(lat, 50):.6g}"),
-                     ("hosted_leaf_latency_p99_us", f"{1e6 * np.percentile(lat, 99):.6g}"),
-                     ("hosted_leaf_latency_n", str(lat.size))]
+        lat = self.hosted_latency
+        if self._hosted and lat.n:        # over the whole run
+            vals += [("hosted_leaf_latency_p50_us", f"{1e6 * lat.percentile(50):.6g}"),
+                     ("hosted_leaf_latency_p99_us", f"{1e6 * lat.percentile(99):.6g}"),
+                     ("hosted_leaf_latency_n", str(lat.n))]
         return vals
 
     def _publish_diagnostics(self) -> None:

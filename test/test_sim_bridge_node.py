@@ -397,9 +397,34 @@ def test_help_and_bad_parameters_exit_2_naming_them(nodes):
     cases = {"scenario": ({"scenario": "foo"}, "foo"),
              "clock_rate": ({"clock_rate": -5.0}, "-5.0"),
              "keyframe": ({"keyframe": "nope"}, "nope"),
-             "disturbance": ({"disturbance": [0.1, 0.2, 1.0]}, "disturbance")}
+             "disturbance": ({"disturbance": [0.1, 0.2, 1.0]}, "disturbance"),
+             "realtime_priority": ({"mode": "realtime", "realtime_priority": 120}, "120")}
     procs = {k: nodes("sim_bridge", params=v[0], name=f"sim_bridge_{k}") for k, v in cases.items()}
     for k, proc in procs.items():
         assert proc.wait(30) == 2, (k, proc.stderr())
         err = proc.stderr()
         assert f"parameter '{k}'" in err and cases[k][1] in err, (k, err)
+
+
+def test_a_refused_realtime_priority_is_a_configuration_error_naming_it(monkeypatch):
+    """SCHED_FIFO needs root, CAP_SYS_NICE or an rtprio limit; without them the bridge must not
+    run on silently at ordinary priority (in-process: the refusal is simulated, so the test
+    holds whatever this machine grants)."""
+    import os
+
+    import rclpy
+    import ros_harness  # noqa: F401  (this session's ROS_DOMAIN_ID)
+    from grasp_control.nodes.common import ConfigError
+    from sim_bridge.node import SimBridge
+
+    def refuse(*_):
+        raise PermissionError(1, "Operation not permitted")
+    monkeypatch.setattr(os, "sched_setscheduler", refuse)
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    try:
+        with pytest.raises(ConfigError, match=r"parameter 'realtime_priority' = 50: .*SCHED_FIFO.*not permitted"):
+            SimBridge(context=ctx, cli_args=["--ros-args", "-p", "mode:=realtime", "-p", "realtime_priority:=50",
+                                             "-p", "start_delay:=600.0"], use_global_arguments=False)
+    finally:
+        rclpy.shutdown(context=ctx)

@@ -146,6 +146,52 @@ def test_levels_sharing_a_process_run_the_same_tree(nodes, observer):
         assert not diff, f"{params}: {len(diff)} pd_left states differ, first at t={diff[0]}"
 
 
+def test_realtime_tree_tracks_lift_rotate_on_the_wall_clock(nodes, observer):
+    """params/hand_fig4_6_realtime.yaml — real-time mode had never worked before issue 5's
+    fixes (a best-effort writer under a reliable reader: no parent edge at all). The stepping
+    thread of sim_pd_fingers runs the PD levels, their reports, inputs and /diagnostics; here
+    without SCHED_FIFO (realtime_priority 0: CI need not grant it; what FIFO buys is a
+    benchmark figure). The tree must track the lift-and-rotate as the lockstep tree does."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    for topic, typ in (("/sim/object_pose", PoseStamped), ("/ct_hand/desired", ExpectedState),
+                       ("/diagnostics", DiagnosticArray)):
+        observer.subscribe(topic, typ)
+        observer.clear(topic)
+    procs = start_tree(nodes, PARAMS / "hand_fig4_6_realtime.yaml", procs=COLOCATED,
+                       overrides={"sim_bridge": {"duration": 3.0, "realtime_priority": 0, "start_delay": 3.0}})
+    assert procs["sim_bridge"].wait(120) == 0, procs["sim_bridge"].stderr()
+    out = procs["sim_bridge"].stdout()
+    assert "mode=realtime" in out and "steps=3000" in out, out
+    diags = list(observer.messages("/diagnostics"))
+    for p in procs.values():
+        p.stop()
+    P = np.array(poses(observer))
+    D = np.array([(stamp(m), *m.position) for m in observer.messages("/ct_hand/desired")])
+    assert D[0, 0] < 0.5 and D[-1, 0] > 2.5, f"desired seen over {D[0, 0]}..{D[-1, 0]} s only (from 0.5 s it moves)"
+    assert D[-1, 2] - D[0, 2] > 0.019 and P[:, 0].max() > 2.9, "no lift was commanded"
+    ok = (P[:, 0] >= D[0, 0]) & (P[:, 0] <= D[-1, 0])
+    err = np.hypot(P[ok, 1] - np.interp(P[ok, 0], D[:, 0], D[:, 1]), P[ok, 2] - np.interp(P[ok, 0], D[:, 0], D[:, 2]))
+    aerr = np.abs(P[ok, 3] - np.interp(P[ok, 0], D[:, 0], D[:, 3]))
+    print(f"realtime: max position error {1e3 * err.max():.3f} mm, max angle error {math.degrees(aerr.max()):.3f} deg "
+          f"over {ok.sum()} poses")
+    # the lockstep tree tracks within 0.2 mm / 0.05 deg; real time adds the levels' delays
+    assert err.max() < 2e-3 and aerr.max() < math.radians(1.0)
+    assert abs(P[-1, 2] - 0.14) < 1e-3
+    # the PD levels' /diagnostics come from the stepping thread, with the age of their parent's
+    # expected state (real time only); no level held for a silent parent during the run
+    reports = {}
+    for m in diags:
+        for st in m.status:
+            kv = {x.key: x.value for x in st.values}
+            reports.setdefault(st.name, []).append((st.level, st.message, kv))
+    for name in ("/pd_left", "/pd_right"):
+        ages = [float(kv["parent_age_mean_ms"]) for _, _, kv in reports.get(name, []) if "parent_age_mean_ms" in kv]
+        assert ages, f"{name} reported no parent age: {reports.get(name)}"
+        assert max(ages) < 100.0, f"{name}: the parent's expected state was {max(ages)} ms old"
+    held = [(n, msg) for n, rs in reports.items() for lvl, msg, _ in rs if "holding" in msg]
+    assert not held, held
+
+
 def test_killing_the_hand_node_leaves_the_fingers_holding_and_restart_resumes(nodes, observer):
     observer.subscribe("/sim/object_pose", PoseStamped)
     observer.subscribe("/diagnostics", DiagnosticArray)

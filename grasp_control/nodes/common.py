@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import sys
+import time
 import traceback
 from dataclasses import dataclass
 from typing import Any, Callable, Sequence
@@ -16,6 +17,7 @@ from typing import Any, Callable, Sequence
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+from rclpy.callback_groups import CallbackGroup
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
 
@@ -25,7 +27,7 @@ from grasp_control.timing import LoopStats
 OK, WARN, ERROR, STALE = 0, 1, 2, 3
 
 __all__ = ["OK", "WARN", "ERROR", "STALE", "Param", "ConfigError", "GraspNode", "run_node", "usage_text", "BEST_EFFORT_1",
-           "RELIABLE_10"]
+           "RELIABLE_10", "PolledCallbackGroup", "take_latest"]
 
 # QoS used on the control edges: the latest value is all that matters (like /clock).
 BEST_EFFORT_1 = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
@@ -47,6 +49,35 @@ _REQUIRED = object()
 
 class ConfigError(ValueError):
     """An invalid or missing parameter; the message names it."""
+
+
+class PolledCallbackGroup(CallbackGroup):
+    """Entities the executor never waits on nor runs: their owner takes them itself with
+    :func:`take_latest` (the real-time stepping thread of sim_pd_fingers reads its PD levels'
+    /pd_<side>/expected this way, so the executor thread does not wake — and hold the GIL for its
+    ~0.5 ms wait-set rebuild — at every message of a 1 kHz loop)."""
+
+    def can_execute(self, entity) -> bool:
+        return False
+
+    def beginning_execution(self, entity) -> bool:
+        return False
+
+    def ending_execution(self, entity) -> None:
+        pass
+
+
+def take_latest(sub):
+    """The newest message waiting on subscription ``sub`` (older ones are dropped: the latest
+    value is all a control edge needs), or None; never blocks. For subscriptions in a
+    :class:`PolledCallbackGroup`, taken from the thread that owns them."""
+    latest = None
+    while True:
+        with sub.handle:
+            got = sub.handle.take_message(sub.msg_type, sub.raw)
+        if got is None:
+            return latest
+        latest = got[0]
 
 
 @dataclass(frozen=True)
@@ -188,6 +219,24 @@ class GraspNode(Node):
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self._diag_timer = self.create_timer(self.p["diagnostics_period"], self._publish_diagnostics,
                                              clock=rclpy.clock.Clock())  # wall clock: also when sim is paused
+        self._diag_next: float | None = None     # deferred: when the owning thread publishes next
+
+    def defer_diagnostics(self) -> None:
+        """Publish /diagnostics from the thread that calls :meth:`diagnostics_due` /
+        :meth:`publish_due_diagnostics` instead of from an executor timer (the real-time stepping
+        thread of sim_pd_fingers: a report built in the executor thread holds the GIL for ~0.5 ms
+        and would delay a 1 kHz step)."""
+        if self._diag_next is None:
+            self.destroy_timer(self._diag_timer)
+            self._diag_next = time.monotonic() + self.p["diagnostics_period"]
+
+    def diagnostics_due(self, now: float) -> bool:
+        return self._diag_next is not None and now >= self._diag_next
+
+    def publish_due_diagnostics(self, now: float) -> None:
+        """A deferred report (see :meth:`defer_diagnostics`), on the same wall-clock period."""
+        self._diag_next = max(self._diag_next + self.p["diagnostics_period"], now)
+        self._publish_diagnostics()
 
     # ----------------------------------------------------------------- diagnostics
     def loop(self, name: str, period: float) -> LoopStats:

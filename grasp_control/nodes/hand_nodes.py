@@ -70,7 +70,7 @@ class PdFinger(LevelNode):
     def __init__(self, bridge=None, **node_kw):
         """``bridge``: a SimBridge node in this process (sim_pd_fingers) that serves the finger
         to a :class:`LocalLeaf` by function calls; None: the finger's JointState topics."""
-        super().__init__("pd_finger", **node_kw)
+        super().__init__("pd_finger", polled_parent=bridge is not None, **node_kw)
         self.hand = _hand(self)
         side = self.p["side"]
         if bridge is None:
@@ -78,7 +78,7 @@ class PdFinger(LevelNode):
         else:
             self.leaf = LocalLeaf(self, side, self.hand.finger_joint_names(side), **_finger_dynamics(self.hand, side),
                                   sink=lambda t, tau: bridge.on_local_effort(side, t, tau))
-            bridge.host_leaf(side, self.leaf)
+            bridge.host_leaf(side, self.leaf, level=self)
         self.attach_daughters([self.leaf])
 
     def build(self):

@@ -9,6 +9,9 @@ proxies as its leaves. Per tick t (the sim time carried by the daughters' state 
    (it needs our state first; see docs/ARCHITECTURE.md "lockstep protocol");
 3. run the hosted controllers (``root.tick(t)``), which write through the proxies.
 
+In real time steps 1 and 3 swap (after start-up): the command goes down before the report goes
+up, so the tick follows the daughters' state with no publication in between.
+
 In real time a level's first tick waits for its parent's first message (start-up), later
 ticks use the latest one. A parent silent for ``parent_timeout`` wall seconds makes the level hold the last expected
 position with zero velocity and the last forces, with an ERROR on /diagnostics; a new parent
@@ -23,9 +26,11 @@ from typing import Sequence
 import numpy as np
 from grasp_control_msgs.msg import ExpectedState, RobotState
 
-from grasp_control.nodes.common import ERROR, OK, WARN, ConfigError, GraspNode, Param, RELIABLE_10, BEST_EFFORT_1
+from grasp_control.nodes.common import (BEST_EFFORT_1, ERROR, OK, RELIABLE_10, WARN, ConfigError, GraspNode, Param,
+                                        PolledCallbackGroup, take_latest)
 from grasp_control.nodes.msgs import BadMessage, expected_from_msg, state_to_msg
 from grasp_control.primitives.state import Expected
+from grasp_control.timing import RunningStats
 
 __all__ = ["LevelNode", "LEVEL_PARAMS", "with_defaults"]
 
@@ -50,6 +55,9 @@ def with_defaults(params: Sequence[Param], **defaults) -> list[Param]:
     return [replace(p, default=defaults[p.name]) if p.name in defaults else p for p in params]
 
 
+WATCHDOG_PERIOD = 0.05   # s (wall) between checks of the parent's silence and of the edges' discovery
+
+
 def _on_grid(t: float, rate: float) -> bool:
     k = t * rate
     return abs(k - round(k)) < 1e-6
@@ -60,7 +68,10 @@ class LevelNode(GraspNode):
     (``self.daughters``), and implement :meth:`build` returning (root robot, the robot whose
     rd() is published up) once every daughter has a state."""
 
-    def __init__(self, node_name: str, **kw):
+    def __init__(self, node_name: str, polled_parent: bool = False, **kw):
+        """``polled_parent``: in real time, the parent's expected state is not delivered by the
+        executor but taken by :meth:`poll` from the thread that ticks this level (a leaf hosted
+        by the simulator's stepping thread, sim_pd_fingers); the parent watchdog runs there too."""
         super().__init__(node_name, **kw)
         p = self.p
         for key in ("rate", "parent_rate"):
@@ -79,7 +90,9 @@ class LevelNode(GraspNode):
         self.state_pub = self.create_publisher(RobotState, p["state_topic"], self.qos)
         # the parent's proxy publishes with self.qos too (a best-effort writer cannot match a
         # reliable reader: real-time mode had no working parent edge with RELIABLE_10 here)
-        self.expected_sub = self.create_subscription(ExpectedState, p["expected_topic"], self._on_expected, self.qos)
+        self.polled = polled_parent and not self.lockstep
+        self.expected_sub = self.create_subscription(ExpectedState, p["expected_topic"], self._on_expected, self.qos,
+                                                     callback_group=PolledCallbackGroup() if self.polled else None)
         self.parent_msg: Expected | None = None
         self.parent_wall = None
         self.holding = False
@@ -90,10 +103,17 @@ class LevelNode(GraspNode):
         self._last_t = None
         self.ticks = 0
         self.stats = self.loop("tick", 1.0 / p["rate"])
+        # real time: sim-time age of the parent's expected state at each tick (t − its stamp):
+        # the delay the extrapolation x_e(t) bridges, one parent period plus the latency above
+        self.parent_age = RunningStats()
         if self.lockstep:  # throughput in wall time, reported beside the sim-time periodicity
             from grasp_control.timing import LoopStats
             self.wall_stats = LoopStats(1.0 / p["rate"], late_factor=float("inf"))
-        self._watchdog = self.create_timer(0.05, self._check_parent, clock=__import__("rclpy").clock.Clock())
+        self._next_check = 0.0
+        self._report_t = None     # polled: the tick whose state poll() publishes
+        if not self.polled:
+            self._watchdog = self.create_timer(WATCHDOG_PERIOD, self._check_parent,
+                                               clock=__import__("rclpy").clock.Clock())
 
     # ------------------------------------------------------------------ to implement
     def build(self):  # pragma: no cover - interface
@@ -133,7 +153,13 @@ class LevelNode(GraspNode):
         self.root.refresh()
         top = self.p["parent_rate"] == 0
         parent_due = not top and _on_grid(t, self.p["parent_rate"])
-        if parent_due or top:          # the top publishes its state (e.g. /hand/state) every tick
+        report = parent_due or top     # the top publishes its state (e.g. /hand/state) every tick
+        # lockstep: the state goes up first (the parent answers it before this level may tick);
+        # real time: the command goes down first and the report up after it, so a level's tick
+        # follows its daughters' state at once — except at start-up, when the state is the
+        # parent's cue to speak
+        early = report and (self.lockstep or (self.parent_msg is None and not top))
+        if early:
             self._publish_state(t)
         if self.lockstep and parent_due and not self.holding and not self._have_parent(t):
             self._pending_t, self._pending_since = t, time.monotonic()
@@ -145,6 +171,11 @@ class LevelNode(GraspNode):
             self._pending_t, self._pending_since = t, time.monotonic()
             return
         self._run(t)
+        if report and not early:
+            if self.polled:
+                self._report_t = t    # published by poll(), once every level of the step has ticked
+            else:
+                self._publish_state(t)
 
     def _edges_matched(self) -> bool:
         """A message published before discovery matched the reader is lost (in lockstep nothing
@@ -168,8 +199,13 @@ class LevelNode(GraspNode):
 
     def _publish_state(self, t: float) -> None:
         r = self.top
-        s = r.rd()
-        M, C, N = r.M(), r.C(), r.N()
+        try:
+            s = r.rd()
+            M, C, N = r.M(), r.C(), r.N()
+        except ValueError as exc:   # e.g. a singular grasp map once the grasp is lost: say so, stay up
+            self.get_logger().error(f"state at t={t:.4f} not computable: {exc}", throttle_duration_sec=1.0)
+            self.set_status(ERROR, f"state not computable: {exc}")
+            return
         # the state message first (observers, bags), then a parent in this process (which may
         # run and answer inside push)
         self.state_pub.publish(state_to_msg(s, M, C, N, internal_force_names=r.internal_force_names,
@@ -205,6 +241,22 @@ class LevelNode(GraspNode):
         if self._pending_t is not None and (not self.lockstep or abs(e.t - self._pending_t) < 1e-9):
             t, self._pending_t = self._pending_t, None
             self._run(t)
+
+    def poll(self) -> None:
+        """A polled level (``polled_parent``), called by the thread that ticks it after each of
+        its daughters' states: publish the state of the tick just taken (deferred, so that the
+        other levels of the step tick first), take the parent's newest expected state, and run
+        the watchdog every WATCHDOG_PERIOD."""
+        if self._report_t is not None:
+            t, self._report_t = self._report_t, None
+            self._publish_state(t)
+        m = take_latest(self.expected_sub)
+        if m is not None:
+            self._on_expected(m)
+        now = time.monotonic()
+        if now >= self._next_check:
+            self._next_check = now + WATCHDOG_PERIOD
+            self._check_parent()
 
     def _check_parent(self) -> None:
         if self._deferred_t is not None and self._edges_matched():
@@ -253,6 +305,8 @@ class LevelNode(GraspNode):
             self.get_logger().error(f"tick at t={t:.4f} failed: {exc}", throttle_duration_sec=1.0)
             self.set_status(ERROR, f"tick failed: {exc}")
         self.ticks += 1
+        if not self.lockstep and self.parent_msg is not None:
+            self.parent_age.add(t - self.parent_msg.t)
         w1 = time.perf_counter()
         if self.lockstep:   # periodicity in sim time (wall-clock lateness means nothing in lockstep)
             self.stats.tick(t, t + (w1 - w0))
@@ -265,6 +319,10 @@ class LevelNode(GraspNode):
         if self.lockstep:
             extra.append(("wall_rate_hz", f"{self.wall_stats.rate:.6g}"))
             self.wall_stats.reset_window()
+        if not self.lockstep and self.parent_age.n:
+            extra += [("parent_age_mean_ms", f"{1e3 * self.parent_age.mean:.6g}"),
+                      ("parent_age_max_ms", f"{1e3 * self.parent_age.max:.6g}")]
+            self.parent_age.reset()
         extra.append(("waiting_for_parent_at", "" if self._pending_t is None else f"{self._pending_t:.4f}"))
         extra.append(("daughter_last_stamps", ",".join(f"{d.latest.t:.4f}" if d.latest else "-" for d in self.daughters)))
         return extra + [("ticks", str(self.ticks)), ("holding", str(self.holding)),

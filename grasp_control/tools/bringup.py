@@ -91,6 +91,21 @@ class Proc:
         self._out.close()
 
 
+def tracking_errors(poses, ref) -> dict:
+    """Box tracking error: ``poses`` and ``ref`` are sequences of (t, x, y, theta); the reference
+    is interpolated linearly in time at the ground-truth stamps it covers. Returns the max and
+    rms position error (m), the max angle error (rad) and the sample count; {} if none overlap."""
+    import numpy as np
+    P, D = np.asarray(poses, dtype=float), np.asarray(ref, dtype=float)
+    err = [P[:, k + 1] - np.interp(P[:, 0], D[:, 0], D[:, k + 1]) for k in range(3)]
+    ok = (P[:, 0] >= D[0, 0]) & (P[:, 0] <= D[-1, 0])
+    ep, ea = np.hypot(err[0], err[1])[ok], np.abs(err[2])[ok]
+    if not ep.size:
+        return {}
+    return dict(position_error_max_m=float(ep.max()), position_error_rms_m=float(np.sqrt(np.mean(ep ** 2))),
+                angle_error_max_rad=float(ea.max()), samples=int(ep.size))
+
+
 class Summary:
     """An rclpy observer in the bringup process: ground truth vs desired, contacts, diagnostics."""
 
@@ -174,21 +189,9 @@ class Summary:
         if not ref:
             ref, ref_name = self.desired, "/hand/desired"
         if self.poses and ref:
-            import numpy as np
-            P = np.array(self.poses)
-            D = np.array(ref)
-            # desired at the ground-truth stamps (linear interpolation over time)
-            err = []
-            for k in range(3):
-                dk = np.interp(P[:, 0], D[:, 0], D[:, k + 1])
-                err.append(P[:, k + 1] - dk)
-            ok = (P[:, 0] >= D[0, 0]) & (P[:, 0] <= D[-1, 0])
-            ep = np.hypot(err[0], err[1])[ok]
-            ea = np.abs(err[2])[ok]
-            if ep.size:
-                out.update(reference=ref_name, position_error_max_m=float(ep.max()),
-                           position_error_rms_m=float(np.sqrt(np.mean(ep ** 2))),
-                           angle_error_max_rad=float(ea.max()), samples=int(ep.size))
+            err = tracking_errors(self.poses, ref)
+            if err:
+                out.update(reference=ref_name, **err)
         if self.margins:
             out["min_cone_margin_N"] = float(min(self.margins))
         import statistics

@@ -1,0 +1,59 @@
+"""grasp_control.timing: loop statistics and the latency histogram, against numpy oracles."""
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from grasp_control.timing import Histogram, LoopStats, RunningStats
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.floats(min_value=0.0, max_value=0.05, allow_nan=False), min_size=1, max_size=400),
+       st.sampled_from([0.0, 1.0, 50.0, 90.0, 99.0, 100.0]))
+def test_histogram_percentile_is_the_order_statistic_to_one_bin(xs, q):
+    h = Histogram(resolution=1e-6, n=100_000)
+    for x in xs:
+        h.add(x)
+    # oracle: the nearest-rank order statistic of the samples
+    exact = float(np.percentile(xs, q, method="inverted_cdf"))
+    got = h.percentile(q)
+    assert h.n == len(xs)
+    assert exact <= got + 1e-12 and got <= exact + 1e-6 + 1e-12, (exact, got)
+
+
+def test_histogram_overflow_bin_and_errors():
+    h = Histogram(resolution=1e-3, n=10)         # 0 .. 10 ms, beyond in the last bin
+    for x in (0.0005, 0.0015, 5.0):
+        h.add(x)
+    assert h.percentile(100) == pytest.approx(0.010)   # the overflow bin's upper edge
+    assert h.percentile(0) == pytest.approx(0.001)
+    assert math.isnan(Histogram().percentile(50))
+    with pytest.raises(ValueError, match="q must be in"):
+        h.percentile(101)
+    with pytest.raises(ValueError, match="resolution"):
+        Histogram(resolution=0.0)
+
+
+def test_running_stats_match_numpy():
+    rng = np.random.default_rng(3)
+    xs = rng.normal(2.0, 0.5, 1000)
+    r = RunningStats()
+    for x in xs:
+        r.add(float(x))
+    assert r.mean == pytest.approx(xs.mean(), rel=1e-12)
+    assert r.std == pytest.approx(xs.std(ddof=1), rel=1e-9)
+    assert (r.min, r.max) == (xs.min(), xs.max())
+
+
+def test_loop_stats_counts_missed_deadlines_and_rate():
+    s = LoopStats(period=1e-3)
+    starts = [0.0, 1e-3, 2e-3, 3.6e-3, 4.6e-3, 6.2e-3]  # two periods of 1.6 ms > 1.5 T
+    for t in starts:
+        s.tick(t, t + 1e-4)
+    assert s.missed == 2
+    assert s.rate == pytest.approx(1.0 / np.mean(np.diff(starts)))
+    assert s.summary()["exec_time_mean_us"] == pytest.approx(100.0)
+    s.reset_window()
+    s.tick(7.2e-3, 7.3e-3)                      # the period across the window boundary counts
+    assert s.ticks == 1 and s.periods.n == 1 and s.missed == 0
