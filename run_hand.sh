@@ -7,7 +7,7 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 usage() {
   cat <<USAGE
 usage: ./run_hand.sh [--hierarchy fig4.6|ct_top|pd_only] [--duration SIM_SECONDS] [--mode lockstep|realtime]
-                     [--colocated | --colocated-ff | --realtime] [--record BAG_DIR] [--json PATH]
+                     [--colocated | --colocated-ff | --one-process | --realtime] [--record BAG_DIR] [--json PATH]
 
 Runs the planar two-fingered hand (Murray 1990, Fig. 4.5) in MuJoCo under the chosen control
 hierarchy, one ROS 2 node per primitive level, and prints the box tracking error against ground
@@ -20,6 +20,8 @@ truth, the smallest friction-cone margin and the achieved rate of every level.
                (params/hand_fig4_6_colocated.yaml; ~2x faster lockstep, same results bit for bit)
   --colocated-ff  fig4.6 only: ff_fingers in that process too, only ct_hand separate
                (params/hand_fig4_6_one_process_fingers.yaml; same results bit for bit)
+  --one-process  fig4.6 only: every level in one process, every edge a function call
+               (params/hand_fig4_6_one_process.yaml, sim_hand; the fastest lockstep, same results)
   --realtime   fig4.6 only: the tree tuned for real-time mode (params/hand_fig4_6_realtime.yaml:
                sim_bridge + PD levels in one process, the stepping thread under SCHED_FIFO —
                needs root or CAP_SYS_NICE —, feedforward at 200 Hz); implies --mode realtime
@@ -36,6 +38,7 @@ while [[ $# -gt 0 ]]; do
     --mode) M="$2"; shift 2;;
     --colocated) C=1; shift;;
     --colocated-ff) C=2; shift;;
+    --one-process) C=4; shift;;
     --realtime) C=3; M=realtime; shift;;
     --record|--json) EXTRA+=("$1" "$2"); shift 2;;
     *) echo "run_hand.sh: unknown option $1" >&2; usage >&2; exit 2;;
@@ -44,8 +47,9 @@ done
 case "$H" in fig4.6) P=hand_fig4_6;; ct_top) P=hand_ct_top;; pd_only) P=hand_pd_only;;
   *) echo "run_hand.sh: unknown hierarchy '$H' (fig4.6, ct_top, pd_only)" >&2; exit 2;; esac
 if [[ $C -ne 0 ]]; then
-  [[ "$H" == fig4.6 ]] || { echo "run_hand.sh: --colocated/--colocated-ff/--realtime exist for --hierarchy fig4.6 only" >&2; exit 2; }
-  case $C in 1) P=hand_fig4_6_colocated;; 2) P=hand_fig4_6_one_process_fingers;; 3) P=hand_fig4_6_realtime;; esac
+  [[ "$H" == fig4.6 ]] || { echo "run_hand.sh: --colocated/--colocated-ff/--one-process/--realtime exist for --hierarchy fig4.6 only" >&2; exit 2; }
+  case $C in 1) P=hand_fig4_6_colocated;; 2) P=hand_fig4_6_one_process_fingers;; 3) P=hand_fig4_6_realtime;;
+    4) P=hand_fig4_6_one_process;; esac
   if [[ $C -eq 3 && "$M" != realtime ]]; then echo "run_hand.sh: --realtime runs in realtime mode (drop --mode $M)" >&2; exit 2; fi
 fi
 "$ROOT/setup.sh"

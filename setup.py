@@ -23,6 +23,7 @@ EXECUTABLES = [
     ("sim_bridge", "sim_bridge.node:main"),
     ("sim_pd_fingers", "grasp_control.nodes.colocated:main"),
     ("sim_fingers", "grasp_control.nodes.colocated:main_with_ff"),
+    ("sim_hand", "grasp_control.nodes.colocated:main_hand"),
     ("bringup", "grasp_control.tools.bringup:entry"),
     ("arm_experiment", "grasp_control.cli.arm_experiment:main"),
     ("hand_inprocess", "grasp_control.cli.hand_inprocess:main"),

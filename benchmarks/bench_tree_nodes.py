@@ -9,8 +9,8 @@ Measured in the same run:
      level from /diagnostics; CPU per node (psutil);
   3. lockstep real-time factor (sim seconds per wall second);
   2 and 3 with the five processes separate, with sim_bridge + both PD levels in one process
-  (sim_pd_fingers) and with the feedforward level in that process too (sim_fingers); 2 also with
-  the real-time tree of params/hand_fig4_6_realtime.yaml. With the leaves in the bridge's process
+  (sim_pd_fingers), with the feedforward level in that process too (sim_fingers) and with every
+  level in it (sim_hand); 2 also with the real-time tree of params/hand_fig4_6_realtime.yaml. With the leaves in the bridge's process
   the state-to-effort latency is measured inside the bridge (push → torque back, whole run).
   Each real-time run also prints the box tracking error against ct_hand's desired trajectory
   (a tree whose levels are on time but lose the grasp is no success) and, per level, how old
@@ -78,15 +78,17 @@ SEPARATE = [("pd_finger", "pd_left"), ("pd_finger", "pd_right"), ("ff_fingers", 
             ("ct_hand", "ct_hand"), ("sim_bridge", "sim_bridge")]
 COLOCATED = [("ff_fingers", "ff_fingers"), ("ct_hand", "ct_hand"), ("sim_pd_fingers", "sim_bridge")]
 FINGERS = [("ct_hand", "ct_hand"), ("sim_fingers", "sim_bridge")]
+HAND = [("sim_hand", "sim_bridge")]
 #: configuration -> (params file, processes, label)
 CONFIGS = {
     "separate": ("hand_fig4_6.yaml", SEPARATE, "5 processes"),
     "colocated": ("hand_fig4_6_colocated.yaml", COLOCATED, "bridge+PD in one process (sim_pd_fingers)"),
     "fingers": ("hand_fig4_6_one_process_fingers.yaml", FINGERS, "bridge+PD+ff in one process (sim_fingers)"),
+    "hand": ("hand_fig4_6_one_process.yaml", HAND, "every level in one process (sim_hand)"),
     "realtime": ("hand_fig4_6_realtime.yaml", COLOCATED, "real-time tree (params/hand_fig4_6_realtime.yaml: "
                  "sim_pd_fingers, SCHED_FIFO 50, ff 200 Hz, ct Kp 100)"),
 }
-LOCKSTEP_CONFIGS = ("separate", "colocated", "fingers")   # the real-time tree's changes are for real time
+LOCKSTEP_CONFIGS = ("separate", "colocated", "fingers", "hand")   # the real-time tree's changes are for real time
 
 
 def start_tree(mode, duration, logdir, config="separate", bridge_args=()):

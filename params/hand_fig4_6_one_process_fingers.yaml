@@ -20,6 +20,7 @@ pd_left:
     mode: lockstep
     rate: 1000.0
     parent_rate: 500.0
+    observer_rate: 100.0   # /pd_<side>/state for observers and bags; ff_fingers gets every state by call
     Kp: 2.0
     Kv: 0.02
 pd_right:
@@ -29,6 +30,7 @@ pd_right:
     mode: lockstep
     rate: 1000.0
     parent_rate: 500.0
+    observer_rate: 100.0   # /pd_<side>/state for observers and bags; ff_fingers gets every state by call
     Kp: 2.0
     Kv: 0.02
 ff_fingers:

@@ -112,6 +112,7 @@ PARAMS = [
 SUMMARY = __doc__.strip().splitlines()[0]
 
 CLOCK_QOS = BEST_EFFORT_1
+LOCKSTEP_SLICE = 0.02          # s of wall time a lockstep run steps before the executor gets a turn
 HOUSEKEEPING_BUDGET = 4e-4      # s: a realtime step shorter than this so far has room for a report
 HOUSEKEEPING_OVERDUE = 0.1      # s: ... and a report this late goes out in any step          # like `ros2 bag play --clock`: best effort, keep_last 1
 
@@ -219,8 +220,14 @@ class SimBridge(GraspNode):
         self._push_wall: dict[str, float] = {}
         self.hosted_latency = Histogram(1e-6, 100_000)   # state pushed -> torque back (s), 1 µs bins
         # the last answer of a step arriving from inside a hosted leaf's tick (after its parent's
-        # expected state came in): advance from the executor, not from inside that tick
-        self._advance_gc = self.create_guard_condition(lambda: self._lockstep_advance(timed_out=False))
+        # expected state came in): advance once that tick has returned — from run_deferred(),
+        # which the levels of this process call at the end of each of their callbacks (no
+        # executor round: ~0.5 ms of wait-set rebuild saved per parent message), or at the
+        # latest from the lockstep timer
+        self._advance_due = False
+        # a tree answering entirely in this process (sim_hand) would never leave the loop: every
+        # LOCKSTEP_SLICE of stepping, hand the executor a turn (timers, /diagnostics, Ctrl-C)
+        self._continue_gc = self.create_guard_condition(self.run_deferred)
 
         # bookkeeping (ints/floats written by one thread, read by /diagnostics)
         self.k = 0                       # steps taken; sim time t_k = t0 + k dt
@@ -312,7 +319,7 @@ class SimBridge(GraspNode):
             self._answered.add(group)
             if len(self._reply) == len(self.groups) and not self._in_publish:
                 if defer:
-                    self._advance_gc.trigger()
+                    self._advance_due = True
                 else:
                     self._lockstep_advance(timed_out=False)
         elif self._started and key > self._key:
@@ -530,6 +537,7 @@ class SimBridge(GraspNode):
         """Wall-clock timer: start when the controllers are connected; enforce the timeout."""
         if self._done:
             return
+        self.run_deferred()              # a fallback: the levels' callbacks normally ran it
         now = time.perf_counter()
         if not self._started:
             if now - self._created >= self.p["start_delay"] and self._ready():
@@ -553,16 +561,28 @@ class SimBridge(GraspNode):
                 return
             self._lockstep_advance(timed_out=True)
 
+    def run_deferred(self) -> None:
+        """Lockstep: take the step whose last answer came from inside a hosted leaf's tick, now
+        that the tick has returned (called by the levels of this process after each callback)."""
+        if self._advance_due:
+            self._advance_due = False
+            self._lockstep_advance(timed_out=False)
+
     def _lockstep_advance(self, timed_out: bool) -> None:
         # iterative, not recursive: hosted leaves answer inside _publish_and_wait
         if not self._waiting or self._done:
             return                  # e.g. a deferred advance after a timeout advanced already
+        slice_end = time.perf_counter() + LOCKSTEP_SLICE
         while True:
             if self._lockstep_step(timed_out):
                 return
             if not self._publish_and_wait():
                 return
             timed_out = False
+            if time.perf_counter() > slice_end:   # answered in this process: go on after the executor's turn
+                self._advance_due = True
+                self._continue_gc.trigger()
+                return
 
     def _lockstep_step(self, timed_out: bool) -> bool:
         """Take the step(s) of the answered t_k; True when the run ended."""

@@ -125,15 +125,19 @@ def _run_record(nodes, observer, params_file, procs, duration=1.2):
 
 
 ONE_PROCESS_FINGERS = [("ct_hand", "ct_hand"), ("sim_fingers", "sim_bridge")]
+ONE_PROCESS = [("sim_hand", "sim_bridge")]
 
 
 def test_levels_sharing_a_process_run_the_same_tree(nodes, observer):
-    """sim_pd_fingers (bridge + both PD levels in one process, function-call leaves) and
-    sim_fingers (also the feedforward level, function-call edges to the PD levels) are the same
-    tree as five processes: identical box trajectory and PD states, bit for bit."""
+    """sim_pd_fingers (bridge + both PD levels in one process, function-call leaves), sim_fingers
+    (also the feedforward level, function-call edges to the PD levels) and sim_hand (every level,
+    no DDS edge left in the tree) are the same tree as five processes: identical box trajectory
+    and PD states, bit for bit. (With the parent in the process /pd_left/state is published for
+    observers at observer_rate = 100 Hz instead of 500 Hz: ~120 common stamps in 1.2 s.)"""
     box_a, pd_a, _ = _run_record(nodes, observer, PARAMS / "hand_fig4_6.yaml", FIG46)
-    for params, procs in (("hand_fig4_6_colocated.yaml", COLOCATED),
-                          ("hand_fig4_6_one_process_fingers.yaml", ONE_PROCESS_FINGERS)):
+    for params, procs, n_pd in (("hand_fig4_6_colocated.yaml", COLOCATED, 500),
+                                ("hand_fig4_6_one_process_fingers.yaml", ONE_PROCESS_FINGERS, 100),
+                                ("hand_fig4_6_one_process.yaml", ONE_PROCESS, 100)):
         box_b, pd_b, out = _run_record(nodes, observer, PARAMS / params, procs)
         assert "lockstep_timeouts=0" in out and "steps=1200" in out, out
         common = sorted(set(box_a) & set(box_b))
@@ -141,7 +145,7 @@ def test_levels_sharing_a_process_run_the_same_tree(nodes, observer):
         diff = [t for t in common if box_a[t] != box_b[t]]
         assert not diff, f"{params}: {len(diff)} box poses differ, first at t={diff[0]}: {box_a[diff[0]]} vs {box_b[diff[0]]}"
         common = sorted(set(pd_a) & set(pd_b))
-        assert len(common) > 500, f"{params}: only {len(common)} common /pd_left/state stamps"
+        assert len(common) > n_pd, f"{params}: only {len(common)} common /pd_left/state stamps"
         diff = [t for t in common if pd_a[t] != pd_b[t]]
         assert not diff, f"{params}: {len(diff)} pd_left states differ, first at t={diff[0]}"
 

@@ -1,38 +1,47 @@
-"""sim_pd_fingers: the MuJoCo bridge and both PD finger levels in one process, one executor.
+"""Levels of the Fig. 4.6 tree sharing the simulator's process: ``sim_pd_fingers``,
+``sim_fingers`` and ``sim_hand`` (several nodes, one executor).
 
-Three nodes in one process: the tightest loop of the Fig. 4.6 tree.
+The nodes are the ordinary ``sim_bridge``, ``pd_left``, ``pd_right`` (and ``ff_fingers``, and
+``ct_hand``): same classes, same parameters, same /diagnostics, same state and expected topics; only
+the edges between nodes of the process are function calls instead of DDS hops
+(:class:`grasp_control.nodes.proxies.LocalLeaf` between the simulator and a PD level,
+:class:`~grasp_control.nodes.proxies.LocalStateProxy` between levels).
 
-The nodes are the ordinary ``sim_bridge``, ``pd_left`` and ``pd_right`` (same classes, same
-parameters, same /diagnostics, same /pd_<side>/state up and /pd_<side>/expected down the tree);
-only the 1 kHz edge between the simulator and each PD level is a function call
-(:class:`grasp_control.nodes.proxies.LocalLeaf`) instead of two DDS hops per step. Why it
-matters here: an rclpy round trip between processes costs ~0.7 ms p50 on this machine (the
-benchmark's floor), more than the 1 ms sim step it would have to fit in twice per step; the
-feedforward (500 Hz) and computed-torque (100 Hz) levels stay separate processes.
+- ``sim_pd_fingers``: sim_bridge + both PD levels. Why it matters here: an rclpy round trip between
+  processes costs ~0.5-0.7 ms p50 on this machine (the benchmark's floor), more than half the 1 ms
+  sim step it would have to fit in twice per step. In real time the bridge's stepping thread runs
+  the PD levels whole (ticks, reports, inputs, /diagnostics; ``SimBridge.host_leaf``): the
+  configuration of params/hand_fig4_6_realtime.yaml.
+- ``sim_fingers``: also ff_fingers; only ct_hand (100 Hz) is across DDS.
+- ``sim_hand``: every level; lockstep never waits on DDS (the fastest lockstep run).
 
-Usage (what ``bringup`` runs for a ``"sim_pd_fingers:sim_bridge"`` entry)::
+In lockstep, a step completed inside a level's callback is taken when the callback returns
+(``LevelNode.after_callback`` = ``SimBridge.run_deferred``), and a tree that answers entirely in
+the process hands the executor a turn every ``LOCKSTEP_SLICE`` of stepping.
+
+Usage (what ``bringup`` runs for a ``"sim_pd_fingers:sim_bridge"`` entry, likewise the others)::
 
     sim_pd_fingers --ros-args [-r __node:=sim_bridge] --params-file PARAMS.yaml [-p NAME:=VALUE ...]
 
-Each node reads its own section of PARAMS.yaml (``sim_bridge``, ``pd_left``, ``pd_right``: fixed
-names). ``-p`` overrides go to every node that
-declares the parameter (``mode`` to all three, ``duration`` etc. to the bridge only). A
-``__node`` remap is ignored (it would give all three nodes one name). The finger joint states
-are still published for observers at the bridge's ``contacts_rate``; hosted efforts are not
-published.
+Each node reads its own section of PARAMS.yaml (``sim_bridge``, ``pd_left``, ``pd_right``,
+``ff_fingers``, ``ct_hand``: fixed names). ``-p`` overrides go to every node that declares the
+parameter (``mode`` to all, ``duration`` etc. to the bridge only). A ``__node`` remap is ignored
+(it would give all the nodes one name). The finger joint states are still published for observers
+at the bridge's ``contacts_rate``, a level's state topic at its ``observer_rate`` when its parent
+is in the process; hosted efforts are not published.
 """
 from __future__ import annotations
 
 import sys
 
 from grasp_control.nodes.common import ConfigError, run_node
-from grasp_control.nodes.hand_nodes import FF_PARAMS, PD_PARAMS, FFFingers, PdFinger
+from grasp_control.nodes.hand_nodes import CT_PARAMS, FF_PARAMS, PD_PARAMS, CtHand, FFFingers, PdFinger
 from sim_bridge.node import PARAMS as BRIDGE_PARAMS, SimBridge
 
-__all__ = ["main", "main_with_ff", "PD_NODES"]
+__all__ = ["main", "main_with_ff", "main_hand", "PD_NODES"]
 
 PD_NODES = ("pd_left", "pd_right")
-SUMMARY = __doc__.strip().splitlines()[0]
+SUMMARY = "sim_pd_fingers: the MuJoCo bridge and both PD finger levels in one process, one executor"
 
 
 def _ros_args(argv: list[str]) -> tuple[list[str], list[tuple[str, str]]]:
@@ -79,14 +88,17 @@ def _cli(files, over, declared) -> list[str]:
 _COMMON = {"diagnostics_period", "use_sim_time"}
 
 
-def build(nodes: list, argv: list[str], with_ff: bool = False) -> None:
-    """sim_bridge + pd_left + pd_right (+ ff_fingers) in this process, appended to ``nodes``."""
-    prog = "sim_fingers" if with_ff else "sim_pd_fingers"
+def build(nodes: list, argv: list[str], with_ff: bool = False, with_ct: bool = False) -> None:
+    """sim_bridge + pd_left + pd_right (+ ff_fingers (+ ct_hand)) in this process, appended to
+    ``nodes``."""
+    with_ff = with_ff or with_ct
+    prog = "sim_hand" if with_ct else "sim_fingers" if with_ff else "sim_pd_fingers"
     files, over = _ros_args(argv)
     bridge_keys = {p.name for p in BRIDGE_PARAMS} | _COMMON
     pd_keys = {p.name for p in PD_PARAMS} | _COMMON
     ff_keys = {p.name for p in FF_PARAMS} | _COMMON
-    known = bridge_keys | pd_keys | (ff_keys if with_ff else set())
+    ct_keys = {p.name for p in CT_PARAMS} | _COMMON
+    known = bridge_keys | pd_keys | (ff_keys if with_ff else set()) | (ct_keys if with_ct else set())
     for k, _ in over:
         if k not in known:
             raise ConfigError(f"parameter '{k}' (-p) is declared by none of the nodes of {prog}")
@@ -100,13 +112,20 @@ def build(nodes: list, argv: list[str], with_ff: bool = False) -> None:
                                                    cli_args=_cli(files, over, pd_keys) + ["-r", f"__node:={name}"])
         nodes.append(pd)
     if with_ff:
-        nodes.append(FFFingers(local_pd=pds, use_global_arguments=False,
-                               cli_args=_cli(files, over, ff_keys) + ["-r", "__node:=ff_fingers"]))
+        ff = FFFingers(local_pd=pds, use_global_arguments=False,
+                       cli_args=_cli(files, over, ff_keys) + ["-r", "__node:=ff_fingers"])
+        nodes.append(ff)
+    if with_ct:
+        nodes.append(CtHand(local_ff=ff, use_global_arguments=False,
+                            cli_args=_cli(files, over, ct_keys) + ["-r", "__node:=ct_hand"]))
+    for n in nodes[1:]:     # a step completed inside a level's callback is taken when it returns
+        n.after_callback = bridge.run_deferred
 
 
-def _params(with_ff: bool):
+def _params(with_ff: bool, with_ct: bool = False):
     out, seen = [], set()
-    for p in list(BRIDGE_PARAMS) + list(PD_PARAMS) + (list(FF_PARAMS) if with_ff else []):
+    for p in (list(BRIDGE_PARAMS) + list(PD_PARAMS) + (list(FF_PARAMS) if with_ff or with_ct else [])
+              + (list(CT_PARAMS) if with_ct else [])):
         if p.name not in seen:
             seen.add(p.name)
             out.append(p)
@@ -126,6 +145,16 @@ def main_with_ff(argv=None):
     sys.exit(run_node(lambda nodes: build(nodes, argv, with_ff=True), "sim_fingers",
                       "sim_fingers: sim_bridge, both PD levels and the feedforward level in one process, one executor",
                       _params(True), argv, several=True))
+
+
+def main_hand(argv=None):
+    """sim_hand: the whole Fig. 4.6 tree — sim_bridge, pd_left, pd_right, ff_fingers and ct_hand —
+    in one process, every edge a function call; each level still its own node with its topics and
+    /diagnostics."""
+    argv = list(sys.argv if argv is None else argv)
+    sys.exit(run_node(lambda nodes: build(nodes, argv, with_ct=True), "sim_hand",
+                      "sim_hand: the whole Fig. 4.6 tree (sim_bridge, PD, feedforward and computed-torque "
+                      "levels) in one process, one executor", _params(True, True), argv, several=True))
 
 
 if __name__ == "__main__":

@@ -144,11 +144,20 @@ class CtHand(LevelNode):
     PARAMS = CT_PARAMS
     SUMMARY = "ct_hand: CONTROL(ATTACH(I, G, g, box, fingers), computed torque); /hand/desired in, /hand/state out"
 
-    def __init__(self):
-        super().__init__("ct_hand")
+    def __init__(self, local_ff=None, **node_kw):
+        """``local_ff``: the FFFingers node in this process (sim_hand), reached by function
+        calls; None: the /ff_fingers/state and /ff_fingers/expected topics."""
+        super().__init__("ct_hand", **node_kw)
         self.hand = _hand(self)
         h = self.p["hierarchy"]
-        if h == "fig4.6":
+        if local_ff is not None:
+            if h != "fig4.6":
+                raise ConfigError(f"parameter 'hierarchy' = {h!r}: a feedforward level in this process "
+                                  "(sim_hand) belongs to the fig4.6 hierarchy")
+            px = LocalStateProxy(self, local_ff.get_name(), FINGERTIP_NAMES, sink=local_ff.take_expected)
+            local_ff.local_parent = px
+            self.proxies = [px]
+        elif h == "fig4.6":
             self.proxies = [StateProxy(self, "ff_fingers", FINGERTIP_NAMES, qos=self.qos)]
         elif h == "ct_top":
             self.proxies = [_leaf(self, self.hand, s) for s in ("left", "right")]
@@ -208,9 +217,6 @@ class CtHand(LevelNode):
             else:
                 self.root.wr(e)
         d = self._desired if self.p["hierarchy"] == "pd_only" else getattr(self.root, "desired", None)
-        if d is not None:
-            from grasp_control.nodes.msgs import expected_to_msg
-            self.desired_pub.publish(expected_to_msg(d.at(t)))
         if self.p["hierarchy"] == "pd_only":
             r = self.root
             d = self._desired.at(t) if self._desired is not None else None
@@ -222,6 +228,9 @@ class CtHand(LevelNode):
                 x, xd, xdd = d.x, d.xd, d.xdd
             r.wr(Expected(t, x, xd, xdd, r.N(), Fi, None, r.names))
         super()._run(t)
+        if d is not None:     # for observers and bags: after the command went down the tree
+            from grasp_control.nodes.msgs import expected_to_msg
+            self.desired_pub.publish(expected_to_msg(d.at(t)))
 
 
 def main_pd(argv=None):

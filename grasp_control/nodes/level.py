@@ -47,6 +47,10 @@ LEVEL_PARAMS = [
           "level whose parent died is the one that holds", range=(0.01, 60.0)),
     Param("state_topic", str, "~/state", "where this level's rd() is published (up the tree)"),
     Param("expected_topic", str, "~/expected", "where this level's wr() arrives from its parent"),
+    Param("observer_rate", float, 0.0, "when the parent level is in this process (sim_fingers) it gets every "
+          "state by function call and the state topic only serves observers and bags: publish it at this "
+          "rate (Hz; must divide the parent's rate); 0 = at every tick the parent is due, as when the parent "
+          "is another process. Ignored when the parent is another process", range=(0.0, 100000.0)),
 ]
 
 
@@ -55,7 +59,7 @@ def with_defaults(params: Sequence[Param], **defaults) -> list[Param]:
     return [replace(p, default=defaults[p.name]) if p.name in defaults else p for p in params]
 
 
-WATCHDOG_PERIOD = 0.05   # s (wall) between checks of the parent's silence and of the edges' discovery
+WATCHDOG_PERIOD = 0.1    # s (wall) between checks of the parent's silence and of the edges' discovery
 
 
 def _on_grid(t: float, rate: float) -> bool:
@@ -78,6 +82,9 @@ class LevelNode(GraspNode):
             r = p[key]
             if r and abs(p["sim_rate"] / r - round(p["sim_rate"] / r)) > 1e-9:
                 raise ConfigError(f"parameter '{key}' = {r} must divide sim_rate = {p['sim_rate']}")
+        r, pr = p["observer_rate"], p["parent_rate"] or p["rate"]
+        if r and abs(pr / r - round(pr / r)) > 1e-9:
+            raise ConfigError(f"parameter 'observer_rate' = {r} must divide the parent's rate {pr}")
         self.lockstep = p["mode"] == "lockstep"
         # lockstep: reliable, keep_last 10. (A deeper history was tried: with a killed reader still
         # matched until its DDS lease expires, a 1000-deep reliable writer slowed the whole tree to
@@ -85,6 +92,9 @@ class LevelNode(GraspNode):
         self.qos = RELIABLE_10 if self.lockstep else BEST_EFFORT_1
         self.daughters: list = []
         self.local_parent = None  # a LocalStateProxy of the parent node, when it is in this process
+        # called at the end of each executor callback of this level (sim_pd_fingers / sim_fingers:
+        # the simulator's SimBridge.run_deferred, which takes a step completed inside the callback)
+        self.after_callback = None
         self.root = None          # the hosted (controlled) robot
         self.top = None           # robot whose rd() is published up
         self.state_pub = self.create_publisher(RobotState, p["state_topic"], self.qos)
@@ -155,10 +165,10 @@ class LevelNode(GraspNode):
         parent_due = not top and _on_grid(t, self.p["parent_rate"])
         report = parent_due or top     # the top publishes its state (e.g. /hand/state) every tick
         # lockstep: the state goes up first (the parent answers it before this level may tick);
-        # real time: the command goes down first and the report up after it, so a level's tick
-        # follows its daughters' state at once — except at start-up, when the state is the
-        # parent's cue to speak
-        early = report and (self.lockstep or (self.parent_msg is None and not top))
+        # real time, and the top (whose state only observers read): the command goes down first
+        # and the report up after it, so a level's tick follows its daughters' state at once —
+        # except at real-time start-up, when the state is the parent's cue to speak
+        early = report and not top and (self.lockstep or self.parent_msg is None)
         if early:
             self._publish_state(t)
         if self.lockstep and parent_due and not self.holding and not self._have_parent(t):
@@ -208,8 +218,10 @@ class LevelNode(GraspNode):
             return
         # the state message first (observers, bags), then a parent in this process (which may
         # run and answer inside push)
-        self.state_pub.publish(state_to_msg(s, M, C, N, internal_force_names=r.internal_force_names,
-                                            internal_velocity_names=r.internal_velocity_names))
+        obs = self.p["observer_rate"]
+        if self.local_parent is None or not obs or _on_grid(t, obs):
+            self.state_pub.publish(state_to_msg(s, M, C, N, internal_force_names=r.internal_force_names,
+                                                internal_velocity_names=r.internal_velocity_names))
         if self.local_parent is not None:
             self.local_parent.push(s, M, C, N)
 
@@ -225,6 +237,8 @@ class LevelNode(GraspNode):
             self.reject("expected", str(exc))
             return
         self.take_expected(e)
+        if self.after_callback is not None:
+            self.after_callback()
 
     def take_expected(self, e: Expected) -> None:
         """The parent's expected state (from the topic, or by function call from a parent node
@@ -275,6 +289,8 @@ class LevelNode(GraspNode):
             if self._pending_t is not None:
                 t, self._pending_t = self._pending_t, None
                 self._run(t)
+        if self.after_callback is not None:
+            self.after_callback()
 
     def _hold(self) -> None:
         self.holding = True
