@@ -47,7 +47,7 @@ LEVEL_PARAMS = [
           "level whose parent died is the one that holds", range=(0.01, 60.0)),
     Param("state_topic", str, "~/state", "where this level's rd() is published (up the tree)"),
     Param("expected_topic", str, "~/expected", "where this level's wr() arrives from its parent"),
-    Param("observer_rate", float, 0.0, "when the parent level is in this process (sim_fingers) it gets every "
+    Param("observer_rate", float, 0.0, "when the parent level is in this process (sim_fingers, sim_hand) it gets every "
           "state by function call and the state topic only serves observers and bags: publish it at this "
           "rate (Hz; must divide the parent's rate); 0 = at every tick the parent is due, as when the parent "
           "is another process. Ignored when the parent is another process", range=(0.0, 100000.0)),
