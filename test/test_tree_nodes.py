@@ -196,6 +196,66 @@ def test_realtime_tree_tracks_lift_rotate_on_the_wall_clock(nodes, observer):
     assert not held, held
 
 
+def test_a_realtime_level_warns_of_a_stale_parent_input_and_recovers(nodes, observer):
+    """Real time: a PD level whose parent's expected state keeps an old stamp reports WARN
+    'stale input' on /diagnostics (the parent is not silent — that would be holding, an ERROR —
+    its messages are old); fresh ones clear it. The test plays the simulator and the parent."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    be = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+    observer.subscribe("/diagnostics", DiagnosticArray)
+    observer.subscribe("/pd_left/state", RobotState)       # the level's edges must be matched
+    observer.subscribe("/left/effort_command", JointState)
+    js = observer.publisher("/left/joint_states", JointState, be)
+    ex = observer.publisher("/pd_left/expected", ExpectedState, be)
+    pd = nodes("pd_finger", "--ros-args", "-r", "__node:=pd_left", "-p", "side:=left", "-p", "mode:=realtime",
+               "-p", "diagnostics_period:=0.25", "-p", "parent_rate:=500.0", name="pd_left")
+    observer.wait_for(lambda: js.get_subscription_count() > 0 and ex.get_subscription_count() > 0, 30,
+                      "pd_left's subscriptions", [pd])
+    q = [0.4, 0.9]
+
+    def expected(t):
+        m = ExpectedState(name=["left_j1", "left_j2"], position=q, velocity=[0.0, 0.0], acceleration=[0.0, 0.0],
+                          force=[0.0, 0.0])
+        m.header.stamp.sec, m.header.stamp.nanosec = int(t), int(round((t - int(t)) * 1e9))
+        return m
+
+    def levels(since):
+        out = []
+        for m in list(observer.messages("/diagnostics")):
+            t = stamp(m)
+            for st in m.status:
+                if st.name == "/pd_left" and t >= since:
+                    out.append((st.level[0] if isinstance(st.level, bytes) else st.level, st.message))
+        return out
+
+    def play(seconds, k0, fresh):
+        """1 kHz of joint states from k0; the parent's expected every 2 ms, stamped now or 0."""
+        k = k0
+        t_end = time.monotonic() + seconds
+        while time.monotonic() < t_end:
+            t = k * 1e-3
+            m = JointState(name=["left_j1", "left_j2"], position=q, velocity=[0.0, 0.0], effort=[0.0, 0.0])
+            m.header.stamp.sec, m.header.stamp.nanosec = int(t), int(round((t - int(t)) * 1e9))
+            js.publish(m)
+            if k % 2 == 0:
+                ex.publish(expected(t if fresh else 0.0))
+            k += 1
+            time.sleep(1e-3)
+        return k
+
+    t0 = observer.node.get_clock().now().nanoseconds * 1e-9
+    k = play(2.0, 0, fresh=False)
+    stale = levels(t0)
+    assert any(lvl == 1 and msg.startswith("stale input") for lvl, msg in stale), stale
+    assert not any("holding" in msg for _, msg in stale), stale
+    t1 = observer.node.get_clock().now().nanoseconds * 1e-9
+    play(2.0, k, fresh=True)
+    after = levels(t1 + 0.6)            # a window or two for the last stale one to go out
+    assert after and all(not msg.startswith("stale input") for _, msg in after), after
+    assert pd.alive()
+
+
 def test_killing_the_hand_node_leaves_the_fingers_holding_and_restart_resumes(nodes, observer):
     observer.subscribe("/sim/object_pose", PoseStamped)
     observer.subscribe("/diagnostics", DiagnosticArray)

@@ -47,6 +47,9 @@ LEVEL_PARAMS = [
           "level whose parent died is the one that holds", range=(0.01, 60.0)),
     Param("state_topic", str, "~/state", "where this level's rd() is published (up the tree)"),
     Param("expected_topic", str, "~/expected", "where this level's wr() arrives from its parent"),
+    Param("stale_periods", float, 5.0, "real time: a report window in which the parent's expected state was "
+          "older than this many parent periods at one of this level's ticks is a WARN ('stale input') on "
+          "/diagnostics", range=(1.0, 1e6)),
     Param("observer_rate", float, 0.0, "when the parent level is in this process (sim_fingers, sim_hand) it gets every "
           "state by function call and the state topic only serves observers and bags: publish it at this "
           "rate (Hz; must divide the parent's rate); 0 = at every tick the parent is due, as when the parent "
@@ -116,6 +119,7 @@ class LevelNode(GraspNode):
         # real time: sim-time age of the parent's expected state at each tick (t − its stamp):
         # the delay the extrapolation x_e(t) bridges, one parent period plus the latency above
         self.parent_age = RunningStats()
+        self.stale_ticks = 0      # ... ticks of the report window at which it was stale (stale_periods)
         if self.lockstep:  # throughput in wall time, reported beside the sim-time periodicity
             from grasp_control.timing import LoopStats
             self.wall_stats = LoopStats(1.0 / p["rate"], late_factor=float("inf"))
@@ -322,13 +326,28 @@ class LevelNode(GraspNode):
             self.set_status(ERROR, f"tick failed: {exc}")
         self.ticks += 1
         if not self.lockstep and self.parent_msg is not None:
-            self.parent_age.add(t - self.parent_msg.t)
+            age = t - self.parent_msg.t
+            self.parent_age.add(age)
+            if self.p["parent_rate"] > 0 and age > self.p["stale_periods"] / self.p["parent_rate"] and not self.holding:
+                self.stale_ticks += 1
         w1 = time.perf_counter()
         if self.lockstep:   # periodicity in sim time (wall-clock lateness means nothing in lockstep)
             self.stats.tick(t, t + (w1 - w0))
             self.wall_stats.tick(w0, w1)
         else:
             self.stats.tick(w0, w1)
+
+    def _publish_diagnostics(self) -> None:
+        # a stale input is WARN for the report window in which it happened (holding, an ERROR,
+        # is reported by the watchdog and stays until the parent is back)
+        if not self.lockstep and not self.holding:
+            if self.stale_ticks:
+                age = self.parent_age.max if self.parent_age.n else float("nan")
+                self.set_status(WARN, f"stale input: the parent's expected state was up to {1e3 * age:.1f} ms old "
+                                      f"at {self.stale_ticks} ticks (> {self.p['stale_periods']:g} parent periods)")
+            elif self._status_level == WARN and self._status_msg.startswith("stale input"):
+                self.set_status(OK, "ok")
+        super()._publish_diagnostics()
 
     def extra_diagnostics(self):
         extra = []
@@ -337,8 +356,10 @@ class LevelNode(GraspNode):
             self.wall_stats.reset_window()
         if not self.lockstep and self.parent_age.n:
             extra += [("parent_age_mean_ms", f"{1e3 * self.parent_age.mean:.6g}"),
-                      ("parent_age_max_ms", f"{1e3 * self.parent_age.max:.6g}")]
+                      ("parent_age_max_ms", f"{1e3 * self.parent_age.max:.6g}"),
+                      ("stale_input_ticks", str(self.stale_ticks))]
             self.parent_age.reset()
+            self.stale_ticks = 0
         extra.append(("waiting_for_parent_at", "" if self._pending_t is None else f"{self._pending_t:.4f}"))
         extra.append(("daughter_last_stamps", ",".join(f"{d.latest.t:.4f}" if d.latest else "-" for d in self.daughters)))
         return extra + [("ticks", str(self.ticks)), ("holding", str(self.holding)),
