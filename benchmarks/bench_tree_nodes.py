@@ -155,7 +155,9 @@ def realtime_run(obs, seconds, logdir, floor50, floor99, config, priority=None):
         p.cpu_percent(None)
     t_cpu = time.time()
     t_warm = t_cpu                        # /diagnostics stamps are wall time; skip the start-up windows
+    steal0 = _steal_s()
     procs["sim_bridge"].wait(seconds + 90)
+    steal = _steal_s() - steal0
     cpu = {}
     for n, p in ps.items():
         try:
@@ -196,12 +198,26 @@ def realtime_run(obs, seconds, logdir, floor50, floor99, config, priority=None):
         print(f"[{tag}] box tracking vs ct_hand's desired: max {1e3 * err['position_error_max_m']:.2f} mm, "
               f"angle max {math.degrees(err['angle_error_max_rad']):.2f}° ({err['samples']} poses)"
               + ("  ← the grasp was lost" if err["position_error_max_m"] > 5e-3 else ""))
+    if steal == steal:
+        print(f"[{tag}] CPU time the hypervisor took from this VM during the run (steal, /proc/stat): "
+              f"{steal:.2f} s over {dt_cpu:.1f} s")
     for n, c in cpu.items():
         print(f"[{tag}] CPU {n:12s} {c:5.1f} % of a core (over {dt_cpu:.1f} s)")
     for p in procs.values():
         p.stop()
     for sub in subs:
         obs.node.destroy_subscription(sub)
+
+
+def _steal_s() -> float:
+    """Seconds of CPU stolen from this (virtual) machine so far, summed over its CPUs (nan where
+    /proc/stat has no steal column): late real-time ticks follow it on this VM."""
+    try:
+        with open("/proc/stat") as f:
+            fields = f.readline().split()
+        return int(fields[8]) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return float("nan")
 
 
 def _tracking(obs) -> dict:
