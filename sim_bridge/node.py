@@ -500,8 +500,11 @@ class SimBridge(GraspNode):
                 return
 
     def _poll_hosted(self) -> None:
+        # at most one hosted level's report per step: an inter-process publication costs
+        # 0.2-0.6 ms here, and two of them on top of the step's ticks made the next step late
+        sent = False
         for poll in self._polls:
-            poll()
+            sent = poll(report=not sent) or sent
 
     def _publish_initial(self) -> None:
         ns = self._stamp_ns()

@@ -359,7 +359,8 @@ def test_scara_realtime_publishes_arm_states_and_tool_pose(nodes, observer):
     observer.subscribe("/arm/joint_states", JointState)
     observer.subscribe("/sim/tool_pose", PoseStamped)
     # start_delay: time for the observer's subscriptions to match before the 1 s of sim time
-    p = nodes("sim_bridge", params={"scenario": "scara", "mode": "realtime", "duration": 1.0, "start_delay": 1.5,
+    # (1.5 s was once too short in the full suite, right after the tree tests' processes)
+    p = nodes("sim_bridge", params={"scenario": "scara", "mode": "realtime", "duration": 1.0, "start_delay": 3.0,
                                     "wait_for_leaves": False},
               name="sim_bridge_scara")
     assert p.wait(30) == 0, p.stderr()

@@ -124,7 +124,7 @@ class LevelNode(GraspNode):
             from grasp_control.timing import LoopStats
             self.wall_stats = LoopStats(1.0 / p["rate"], late_factor=float("inf"))
         self._next_check = 0.0
-        self._report_t = None     # polled: the tick whose state poll() publishes
+        self._report = None       # polled: the report of a tick that poll() publishes
         if not self.polled:
             self._watchdog = self.create_timer(WATCHDOG_PERIOD, self._check_parent,
                                                clock=__import__("rclpy").clock.Clock())
@@ -186,8 +186,10 @@ class LevelNode(GraspNode):
             return
         self._run(t)
         if report and not early:
-            if self.polled:
-                self._report_t = t    # published by poll(), once every level of the step has ticked
+            if self.polled:           # sent by poll(), once every level of the step has ticked
+                if self._report is not None:
+                    self._send_report(self._report)    # a report still waiting goes out first
+                self._report = self._capture_report(t)
             else:
                 self._publish_state(t)
 
@@ -212,6 +214,13 @@ class LevelNode(GraspNode):
         return self.parent_msg is not None and abs(self.parent_msg.t - t) < 1e-9
 
     def _publish_state(self, t: float) -> None:
+        report = self._capture_report(t)
+        if report is not None:
+            self._send_report(report)
+
+    def _capture_report(self, t: float):
+        """This level's report of tick t — rd() with its M, C, N and the message for the state
+        topic (None when only a parent in this process needs it) — or None if not computable."""
         r = self.top
         try:
             s = r.rd()
@@ -219,13 +228,20 @@ class LevelNode(GraspNode):
         except ValueError as exc:   # e.g. a singular grasp map once the grasp is lost: say so, stay up
             self.get_logger().error(f"state at t={t:.4f} not computable: {exc}", throttle_duration_sec=1.0)
             self.set_status(ERROR, f"state not computable: {exc}")
-            return
+            return None
+        obs = self.p["observer_rate"]
+        msg = None
+        if self.local_parent is None or not obs or _on_grid(t, obs):
+            msg = state_to_msg(s, M, C, N, internal_force_names=r.internal_force_names,
+                               internal_velocity_names=r.internal_velocity_names)
+        return msg, s, M, C, N
+
+    def _send_report(self, report) -> None:
         # the state message first (observers, bags), then a parent in this process (which may
         # run and answer inside push)
-        obs = self.p["observer_rate"]
-        if self.local_parent is None or not obs or _on_grid(t, obs):
-            self.state_pub.publish(state_to_msg(s, M, C, N, internal_force_names=r.internal_force_names,
-                                                internal_velocity_names=r.internal_velocity_names))
+        msg, s, M, C, N = report
+        if msg is not None:
+            self.state_pub.publish(msg)
         if self.local_parent is not None:
             self.local_parent.push(s, M, C, N)
 
@@ -260,14 +276,16 @@ class LevelNode(GraspNode):
             t, self._pending_t = self._pending_t, None
             self._run(t)
 
-    def poll(self) -> None:
+    def poll(self, report: bool = True) -> bool:
         """A polled level (``polled_parent``), called by the thread that ticks it after each of
-        its daughters' states: publish the state of the tick just taken (deferred, so that the
-        other levels of the step tick first), take the parent's newest expected state, and run
-        the watchdog every WATCHDOG_PERIOD."""
-        if self._report_t is not None:
-            t, self._report_t = self._report_t, None
-            self._publish_state(t)
+        its daughters' states: publish the report of the tick just taken (captured at the tick,
+        sent here so that the other levels of the step tick first; ``report=False``: not in this
+        step, the caller spreads the levels' reports over steps), take the parent's newest
+        expected state, and run the watchdog every WATCHDOG_PERIOD. True if it sent a report."""
+        sent = report and self._report is not None
+        if sent:
+            r, self._report = self._report, None
+            self._send_report(r)
         m = take_latest(self.expected_sub)
         if m is not None:
             self._on_expected(m)
@@ -275,6 +293,7 @@ class LevelNode(GraspNode):
         if now >= self._next_check:
             self._next_check = now + WATCHDOG_PERIOD
             self._check_parent()
+        return sent
 
     def _check_parent(self) -> None:
         if self._deferred_t is not None and self._edges_matched():
