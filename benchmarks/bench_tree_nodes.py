@@ -234,6 +234,7 @@ def _tracking(obs) -> dict:
 def lockstep_rtf(obs, seconds, logdir, config):
     obs.clear("/sim/object_pose")
     procs = start_tree("lockstep", seconds, logdir, config)
+    steal0 = _steal_s()
     t0 = None
     while procs["sim_bridge"].alive():
         ms = obs.messages("/sim/object_pose")
@@ -242,9 +243,10 @@ def lockstep_rtf(obs, seconds, logdir, config):
         time.sleep(0.05)
     ms = obs.messages("/sim/object_pose")
     t1 = (time.perf_counter(), ms[-1].header.stamp.sec + 1e-9 * ms[-1].header.stamp.nanosec)
+    steal = _steal_s() - steal0
     for p in procs.values():
         p.stop()
-    return (t1[1] - t0[1]) / (t1[0] - t0[0]), t1[1] - t0[1], t1[0] - t0[0]
+    return (t1[1] - t0[1]) / (t1[0] - t0[0]), t1[1] - t0[1], t1[0] - t0[0], steal
 
 
 def main():
@@ -272,8 +274,9 @@ def main():
         for prio in a.realtime_priority:
             realtime_run(obs, a.seconds, logdir, floor50, floor99, config, prio)
     for config in (a.configs or LOCKSTEP_CONFIGS) if "lockstep" in a.modes else ():
-        rtf, sim, wall = lockstep_rtf(obs, a.seconds, logdir, config)
-        print(f"[lockstep] real-time factor, {CONFIGS[config][2]}: {rtf:.3f} ({sim:.2f} sim s in {wall:.1f} wall s)")
+        rtf, sim, wall, steal = lockstep_rtf(obs, a.seconds, logdir, config)
+        print(f"[lockstep] real-time factor, {CONFIGS[config][2]}: {rtf:.3f} ({sim:.2f} sim s in {wall:.1f} wall s; "
+              f"hypervisor steal {steal:.2f} s)")
     obs.close()
 
 
