@@ -114,10 +114,15 @@ class Histogram:
     def percentile(self, q: float) -> float:
         """The q-th percentile (0-100), as the upper edge of the bin that holds it (so it is at
         most one resolution above the exact order statistic); nan when empty."""
-        if not 0.0 <= q <= 100.0:
-            raise ValueError(f"Histogram.percentile: q must be in [0, 100], got {q!r}")
+        return self.percentiles((q,))[0]
+
+    def percentiles(self, qs) -> list[float]:
+        """:meth:`percentile` of each q in ``qs``, with one pass over the counts for all."""
+        for q in qs:
+            if not 0.0 <= q <= 100.0:
+                raise ValueError(f"Histogram.percentile: q must be in [0, 100], got {q!r}")
         if self.n == 0:
-            return math.nan
-        rank = max(1, math.ceil(q / 100.0 * self.n))
-        i = int(np.searchsorted(np.cumsum(self.counts), rank))
-        return (i + 1) * self.resolution
+            return [math.nan for _ in qs]
+        cum = np.cumsum(self.counts)
+        ranks = [max(1, math.ceil(q / 100.0 * self.n)) for q in qs]
+        return [(int(i) + 1) * self.resolution for i in np.searchsorted(cum, ranks)]

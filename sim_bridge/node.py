@@ -111,10 +111,10 @@ PARAMS = [
 ]
 SUMMARY = __doc__.strip().splitlines()[0]
 
-CLOCK_QOS = BEST_EFFORT_1
+CLOCK_QOS = BEST_EFFORT_1          # like `ros2 bag play --clock`: best effort, keep_last 1
 LOCKSTEP_SLICE = 0.02          # s of wall time a lockstep run steps before the executor gets a turn
-HOUSEKEEPING_BUDGET = 4e-4      # s: a realtime step shorter than this so far has room for a report
-HOUSEKEEPING_OVERDUE = 0.1      # s: ... and a report this late goes out in any step          # like `ros2 bag play --clock`: best effort, keep_last 1
+HOUSEKEEPING_BUDGET = 4e-4     # s: a realtime step shorter than this so far has room for a report
+HOUSEKEEPING_OVERDUE = 0.1     # s: ... and a report this late goes out in any step
 
 
 def _set_stamp(stamp, ns: int) -> None:
@@ -309,7 +309,8 @@ class SimBridge(GraspNode):
     def _take_effort(self, group: str, key: int, tau: np.ndarray, source: str, defer: bool) -> None:
         """A validated effort of ``group`` answering the state stamped ``key`` (ns), from a topic
         or from a leaf in this process. ``defer``: the answer comes from inside a leaf's tick, so
-        the step it completes is taken from the executor (guard condition), not from here."""
+        the step it completes is taken once that tick has returned (:meth:`run_deferred`), not
+        from here."""
         if self.mode == "realtime":
             self._tau[group] = tau       # picked up by the stepping thread
             self._answered.add(group)
@@ -418,9 +419,7 @@ class SimBridge(GraspNode):
     def _publish_periodic(self) -> None:
         ns = self._stamp_ns()
         if self._due("clock", self.clock_every):
-            c = ClockMsg()
-            _set_stamp(c.clock, ns)
-            self._clock_pub.publish(c)
+            self._publish_clock(ns)
         if self._due("pose", self.contacts_every):
             self._publish_pose(ns)
         if self._due("contacts", self.contacts_every):
@@ -506,11 +505,14 @@ class SimBridge(GraspNode):
         for poll in self._polls:
             sent = poll(report=not sent) or sent
 
-    def _publish_initial(self) -> None:
-        ns = self._stamp_ns()
+    def _publish_clock(self, ns: int) -> None:
         c = ClockMsg()
         _set_stamp(c.clock, ns)
         self._clock_pub.publish(c)
+
+    def _publish_initial(self) -> None:
+        ns = self._stamp_ns()
+        self._publish_clock(ns)
         self._publish_ground_truth(ns)
 
     def _publish_and_wait(self) -> bool:
@@ -750,8 +752,9 @@ class SimBridge(GraspNode):
             vals.append(("stopped", self.stop_reason))
         lat = self.hosted_latency
         if self._hosted and lat.n:        # over the whole run
-            vals += [("hosted_leaf_latency_p50_us", f"{1e6 * lat.percentile(50):.6g}"),
-                     ("hosted_leaf_latency_p99_us", f"{1e6 * lat.percentile(99):.6g}"),
+            p50, p99 = lat.percentiles((50, 99))
+            vals += [("hosted_leaf_latency_p50_us", f"{1e6 * p50:.6g}"),
+                     ("hosted_leaf_latency_p99_us", f"{1e6 * p99:.6g}"),
                      ("hosted_leaf_latency_n", str(lat.n))]
         return vals
 

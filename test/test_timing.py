@@ -20,6 +20,7 @@ def test_histogram_percentile_is_the_order_statistic_to_one_bin(xs, q):
     got = h.percentile(q)
     assert h.n == len(xs)
     assert exact <= got + 1e-12 and got <= exact + 1e-6 + 1e-12, (exact, got)
+    assert h.percentiles((q, 50.0)) == [got, h.percentile(50.0)]   # one pass, the same figures
 
 
 def test_histogram_overflow_bin_and_errors():

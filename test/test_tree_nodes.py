@@ -173,13 +173,12 @@ def test_realtime_tree_tracks_lift_rotate_on_the_wall_clock(nodes, observer):
     D = np.array([(stamp(m), *m.position) for m in observer.messages("/ct_hand/desired")])
     assert D[0, 0] < 0.5 and D[-1, 0] > 2.5, f"desired seen over {D[0, 0]}..{D[-1, 0]} s only (from 0.5 s it moves)"
     assert D[-1, 2] - D[0, 2] > 0.019 and P[:, 0].max() > 2.9, "no lift was commanded"
-    ok = (P[:, 0] >= D[0, 0]) & (P[:, 0] <= D[-1, 0])
-    err = np.hypot(P[ok, 1] - np.interp(P[ok, 0], D[:, 0], D[:, 1]), P[ok, 2] - np.interp(P[ok, 0], D[:, 0], D[:, 2]))
-    aerr = np.abs(P[ok, 3] - np.interp(P[ok, 0], D[:, 0], D[:, 3]))
-    print(f"realtime: max position error {1e3 * err.max():.3f} mm, max angle error {math.degrees(aerr.max()):.3f} deg "
-          f"over {ok.sum()} poses")
+    from grasp_control.tools.bringup import tracking_errors   # the main job's summary figures
+    e = tracking_errors(P, D)
+    print(f"realtime: max position error {1e3 * e['position_error_max_m']:.3f} mm, max angle error "
+          f"{math.degrees(e['angle_error_max_rad']):.3f} deg over {e['samples']} poses")
     # the lockstep tree tracks within 0.2 mm / 0.05 deg; real time adds the levels' delays
-    assert err.max() < 2e-3 and aerr.max() < math.radians(1.0)
+    assert e["position_error_max_m"] < 2e-3 and e["angle_error_max_rad"] < math.radians(1.0)
     assert abs(P[-1, 2] - 0.14) < 1e-3
     # the PD levels' /diagnostics come from the stepping thread, with the age of their parent's
     # expected state (real time only); no level held for a silent parent during the run
