@@ -108,6 +108,11 @@ PARAMS = [
     Param("start_delay", float, 1.0, "wall seconds to wait before the first step; in lockstep also wait "
           "until every /<leaf>/effort_command has a publisher and every /<leaf>/joint_states a "
           "subscriber", range=(0.0, 600.0)),
+    Param("wait_for_subscribers", "str[]", [], "before the first step (both modes), also wait until each "
+          "'TOPIC=N' entry's TOPIC has at least N subscriptions in the ROS graph, counting the tree's own: for "
+          "an observer or a recorder that must see the run from t_0 (e.g. '/left/effort_command=2' is the "
+          "bridge's own subscription plus one; a recorder subscribes only once the topic has a publisher, so "
+          "list the topics it records); [] = no such wait"),
 ]
 SUMMARY = __doc__.strip().splitlines()[0]
 
@@ -119,6 +124,23 @@ HOUSEKEEPING_OVERDUE = 0.1     # s: ... and a report this late goes out in any s
 
 def _set_stamp(stamp, ns: int) -> None:
     stamp.sec, stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
+
+
+def _parse_wait_for_subscribers(entries) -> list[tuple[str, int]]:
+    """[(topic, n)] from the 'TOPIC=N' entries of parameter wait_for_subscribers (ConfigError
+    naming the parameter and the entry otherwise)."""
+    out = []
+    for i, e in enumerate(entries):
+        topic, sep, n = e.rpartition("=")
+        try:
+            count = int(n) if sep else -1
+        except ValueError:
+            count = -1
+        if not topic.startswith("/") or count < 1:
+            raise ConfigError(f"parameter 'wait_for_subscribers'[{i}] = {e!r} must be 'TOPIC=N' with an absolute "
+                              "topic name and a count N >= 1, e.g. '/left/effort_command=2'")
+        out.append((topic, count))
+    return out
 
 
 def _every(rate: float, dt: float) -> int:
@@ -181,6 +203,7 @@ class SimBridge(GraspNode):
             if not self.has_object:
                 raise ConfigError("parameter 'disturbance': the model has no object to push")
             self._dist_step = int(round(dist[0] / self.dt))
+        self._wait_subs = _parse_wait_for_subscribers(p["wait_for_subscribers"])
         self.duration_steps = int(round(p["duration"] / self.dt)) if p["duration"] > 0 else None
         self.clock_every = _every(p["clock_rate"], self.dt)
         self.contacts_every = _every(p["contacts_rate"], self.dt)
@@ -530,13 +553,20 @@ class SimBridge(GraspNode):
         return self.stop_reason is not None or (self.duration_steps is not None and self.k >= self.duration_steps)
 
     # ----------------------------------------------------------------- lockstep
-    def _ready(self) -> bool:
-        missing = [t for g, t in self._effort_topic.items() if g not in self._hosted and self.count_publishers(t) == 0]
-        missing += [f"/{g}/joint_states (no subscriber)" for g, pub in self._state_pub.items()
-                    if g not in self._hosted and pub.get_subscription_count() == 0]
+    def _ready(self, leaves: bool = True) -> bool:
+        """Every leaf's topics connected (``leaves``) and every ``wait_for_subscribers`` entry met;
+        the status names what is still missing."""
+        missing = [] if not leaves else [t for g, t in self._effort_topic.items() if g not in self._hosted and self.count_publishers(t) == 0]
+        missing += [] if not leaves else [f"/{g}/joint_states (no subscriber)" for g, pub in self._state_pub.items()
+                                          if g not in self._hosted and pub.get_subscription_count() == 0]
         if missing:
             self.set_status(OK, "waiting for controllers: " + ", ".join(missing))
-        return not missing
+            return False
+        short = [f"{t} ({c} of {n} subscriptions)" for t, n in self._wait_subs
+                 if (c := self.count_subscribers(t)) < n]
+        if short:
+            self.set_status(OK, "waiting for subscribers (parameter 'wait_for_subscribers'): " + ", ".join(short))
+        return not short
 
     def _lockstep_tick(self) -> None:
         """Wall-clock timer: start when the controllers are connected; enforce the timeout."""
@@ -621,7 +651,7 @@ class SimBridge(GraspNode):
         try:
             # start-up: hold the plant at t_0 until every leaf has answered once (each level
             # starts once its parent has spoken, so this is the whole tree), re-publishing t_0
-            while self.p["wait_for_leaves"] and not self._ready():
+            while not self._ready(leaves=self.p["wait_for_leaves"]):
                 if stop.wait(0.01) or not self.context.ok():
                     return
                 self._housekeeping(None)

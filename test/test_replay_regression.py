@@ -13,11 +13,15 @@ LEAF_STATES = ["/left/joint_states", "/right/joint_states"]
 COMMANDS = ["/left/effort_command", "/right/effort_command"]
 
 
-def test_replaying_recorded_leaf_states_reproduces_the_recorded_efforts(nodes, tmp_path):
+def test_replaying_recorded_leaf_states_reproduces_the_recorded_efforts(nodes, observer, tmp_path):
     params = ros_harness.REPO / "params" / "hand_fig4_6.yaml"
     live = tmp_path / "live"
     rec = nodes("bag_record", "-o", str(live), *LEAF_STATES, *COMMANDS, name="bag_record_live")
-    procs = start_tree(nodes, params, overrides={"sim_bridge": {"duration": 0.6, "start_delay": 2.0}})
+    # the recorder must hold the run from t_0 (the replayed tree starts from the first state):
+    # the bridge steps once each recorded topic has the recorder's subscription besides the
+    # tree's own one (the PD node's on a state, the bridge's on a command)
+    procs = start_tree(nodes, params, overrides={"sim_bridge": {
+        "duration": 0.6, "wait_for_subscribers": [f"{t}=2" for t in LEAF_STATES + COMMANDS]}})
     assert procs["sim_bridge"].wait(240) == 0, procs["sim_bridge"].stderr()[-2000:]
     for p in procs.values():
         p.stop()
@@ -27,6 +31,9 @@ def test_replaying_recorded_leaf_states_reproduces_the_recorded_efforts(nodes, t
     tree = start_tree(nodes, params, procs=[p for p in FIG46 if p[0] != "sim_bridge"])
     replay = tmp_path / "replay"
     rec2 = nodes("bag_record", "-o", str(replay), *COMMANDS, name="bag_record_replay")
+    # no simulator here: the recorder's subscriptions (its only ones on the commands) before any state
+    observer.wait_for(lambda: all(observer.node.count_subscribers(t) >= 1 for t in COMMANDS), 60,
+                      "bag_record_replay to subscribe to the commands", procs=[rec2, *tree.values()])
     play = nodes("bag_play", str(live), "--topics", *LEAF_STATES, "--rate", "0.1",
                  "--wait-for-subscribers", "60", "--delay", "1.0", name="bag_play")
     assert play.wait(300) == 0, play.stderr()[-2000:]

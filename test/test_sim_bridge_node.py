@@ -388,6 +388,25 @@ def test_scara_realtime_publishes_arm_states_and_tool_pose(nodes, observer):
     assert checked >= 3
 
 
+def test_wait_for_subscribers_holds_the_first_step_until_the_observer_subscribes(nodes, observer):
+    """A recorder or observer that subscribes late still sees the run from t_0: the bridge's first
+    step waits for the listed subscription counts (and says so on /diagnostics)."""
+    observer.subscribe("/diagnostics", DiagnosticArray)
+    p = nodes("sim_bridge", params={"mode": "realtime", "start_delay": 0.2, "wait_for_leaves": False,
+                                    "duration": 30.0, "diagnostics_period": 0.25,
+                                    "wait_for_subscribers": ["/sim/object_pose=1"]})
+    def waiting():
+        st = _bridge_status(observer)[0]
+        return st is not None and ("waiting for subscribers (parameter 'wait_for_subscribers'): /sim/object_pose "
+                                   "(0 of 1 subscriptions)") in st.message
+    observer.wait_for(waiting, 20, "the bridge to report what it waits for", [p])
+    time.sleep(2.0)        # without the wait, 2 s of the run would be gone by now
+    poses = observer.wait_for_messages("/sim/object_pose", PoseStamped, n=1, timeout=20, procs=[p])
+    t_first = poses[0].header.stamp.sec + 1e-9 * poses[0].header.stamp.nanosec
+    # (a best-effort reader may miss the first samples of a writer it has not discovered yet)
+    assert t_first < 0.5, f"the first pose the late subscriber got is stamped {t_first:.3f} s, not t_0"
+
+
 def test_help_and_bad_parameters_exit_2_naming_them(nodes):
     exe = shutil.which("sim_bridge")
     out = subprocess.run([exe, "--help"], capture_output=True, text=True, timeout=30)
@@ -399,7 +418,8 @@ def test_help_and_bad_parameters_exit_2_naming_them(nodes):
              "clock_rate": ({"clock_rate": -5.0}, "-5.0"),
              "keyframe": ({"keyframe": "nope"}, "nope"),
              "disturbance": ({"disturbance": [0.1, 0.2, 1.0]}, "disturbance"),
-             "realtime_priority": ({"mode": "realtime", "realtime_priority": 120}, "120")}
+             "realtime_priority": ({"mode": "realtime", "realtime_priority": 120}, "120"),
+             "wait_for_subscribers": ({"wait_for_subscribers": ["/left/effort_command=two"]}, "=two")}
     procs = {k: nodes("sim_bridge", params=v[0], name=f"sim_bridge_{k}") for k, v in cases.items()}
     for k, proc in procs.items():
         assert proc.wait(30) == 2, (k, proc.stderr())
