@@ -151,20 +151,31 @@ def realtime_run(obs, seconds, logdir, floor50, floor99, config, priority=None):
                        bridge_args=() if priority is None else ["-p", f"realtime_priority:={priority}"])
     ps = {n: psutil.Process(p.pid) for n, p in procs.items()}
     time.sleep(6.0)
-    for p in ps.values():
-        p.cpu_percent(None)
-    t_cpu = time.time()
+
+    def cpu_s():
+        out = {}
+        for n, p in ps.items():
+            try:
+                c = p.cpu_times()
+                out[n] = c.user + c.system
+            except psutil.NoSuchProcess:
+                pass
+        return out
+    t_cpu, cpu0 = time.time(), cpu_s()
     t_warm = t_cpu                        # /diagnostics stamps are wall time; skip the start-up windows
     steal0 = _steal_s()
-    procs["sim_bridge"].wait(seconds + 90)
+    # CPU per process: sampled while the bridge runs (it exits at the end of the duration)
+    t_last, cpu_last = t_cpu, cpu0
+    t_end = time.monotonic() + seconds + 90
+    while procs["sim_bridge"].alive() and time.monotonic() < t_end:
+        c = cpu_s()
+        if procs["sim_bridge"].alive() and len(c) == len(cpu0):
+            t_last, cpu_last = time.time(), c
+        time.sleep(0.25)
+    procs["sim_bridge"].wait(30)
     steal = _steal_s() - steal0
-    cpu = {}
-    for n, p in ps.items():
-        try:
-            cpu[n] = p.cpu_percent(None)
-        except psutil.NoSuchProcess:
-            cpu[n] = float("nan")
-    dt_cpu = time.time() - t_cpu
+    dt_cpu = max(t_last - t_cpu, 1e-9)
+    cpu = {n: 100.0 * (cpu_last[n] - cpu0[n]) / dt_cpu for n in cpu0}
     tot, last = _loops(obs.messages("/diagnostics"), t_warm)
     if colocated:
         kv = last.get("/sim_bridge", {})
@@ -193,6 +204,11 @@ def realtime_run(obs, seconds, logdir, floor50, floor99, config, priority=None):
                   f"exec mean {float(kv.get(base + '.exec_time_mean_us', 'nan')):.0f} µs"
                   + (f", parent's expected state {float(kv['parent_age_mean_ms']):.1f} ms old on average (max "
                      f"{float(kv['parent_age_max_ms']):.1f})" if "parent_age_mean_ms" in kv else ""))
+    kv = last.get("/sim_bridge", {})
+    if "gc_passes" in kv:
+        print(f"[{tag}] garbage collection in the stepping thread (automatic collector off): {kv['gc_passes']} "
+              f"passes, mean {float(kv['gc_pass_mean_us']):.0f} µs, max {float(kv['gc_pass_max_us']):.0f} µs, "
+              f"{kv['gc_collected']} objects collected")
     err = _tracking(obs)
     if err:
         print(f"[{tag}] box tracking vs ct_hand's desired: max {1e3 * err['position_error_max_m']:.2f} mm, "

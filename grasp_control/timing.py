@@ -5,7 +5,9 @@ controller manager reports ``periodicity`` and ``execution_time``. Benchmarks re
 """
 from __future__ import annotations
 
+import gc
 import math
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -126,3 +128,52 @@ class Histogram:
         cum = np.cumsum(self.counts)
         ranks = [max(1, math.ceil(q / 100.0 * self.n)) for q in qs]
         return [(int(i) + 1) * self.resolution for i in np.searchsorted(cum, ranks)]
+
+
+class PacedCollector:
+    """Python's cyclic garbage collector, run by a real-time loop at moments it chooses.
+
+    The automatic collector starts whenever allocations pass a threshold, in whichever thread
+    allocates, holding the interpreter lock: in an rclpy + scipy + Pinocchio process (~90 k
+    tracked objects) a generation-1 pass took ~1 ms and a full one ~16 ms here, each a late tick
+    of a 1 kHz loop. :meth:`start` (once the set-up is done) collects once, freezes every object
+    that exists by then into the permanent generation (``gc.freeze``: never scanned again) and
+    turns the automatic collector off, for the whole process; :meth:`collect_if_due`, called by
+    the loop in a step with time to spare, then runs a full collection of what was allocated
+    since — small, as the control loop's arrays and messages are freed by reference counting
+    and leave little cyclic garbage — at most once per ``period`` seconds. :meth:`stop` turns the
+    automatic collector back on (measured in the real-time tree: passes of 20–60 µs, no object
+    collected in 8 s). ``passes`` records each pass's duration (s)."""
+
+    def __init__(self, period: float = 0.5):
+        if not (period > 0 and math.isfinite(period)):
+            raise ValueError(f"PacedCollector: period must be a positive finite number, got {period!r}")
+        self.period = period
+        self.passes = RunningStats()
+        self.collected = 0
+        self._last: float | None = None
+
+    def start(self, now: float) -> None:
+        gc.collect()
+        gc.freeze()
+        gc.disable()
+        self._last = now
+
+    def collect_if_due(self, now: float) -> bool:
+        """Run one full collection if ``period`` has passed since the last (``now``: seconds,
+        a monotonic clock); True if it ran."""
+        if self._last is None or now - self._last < self.period:
+            return False
+        t0 = time.perf_counter()
+        self.collected += gc.collect()
+        self.passes.add(time.perf_counter() - t0)
+        self._last = now
+        return True
+
+    def stop(self) -> None:
+        """Undo :meth:`start`: the frozen objects back in the oldest generation, the automatic
+        collector on."""
+        if self._last is not None:
+            gc.unfreeze()
+            gc.enable()
+            self._last = None

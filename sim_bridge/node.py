@@ -63,7 +63,7 @@ from grasp_control.nodes.common import (BEST_EFFORT_1, OK, RELIABLE_10, WARN, Co
                                         run_node)
 from grasp_control.nodes.msgs import BadMessage, check_array, check_names, ns_to_s
 from grasp_control.primitives.state import State
-from grasp_control.timing import Histogram, RunningStats
+from grasp_control.timing import Histogram, PacedCollector, RunningStats
 from grasp_control_msgs.msg import Contact, ContactArray
 from sim_bridge import model_path
 from sim_bridge.plant import Plant, WallRelease
@@ -120,6 +120,7 @@ CLOCK_QOS = BEST_EFFORT_1          # like `ros2 bag play --clock`: best effort, 
 LOCKSTEP_SLICE = 0.02          # s of wall time a lockstep run steps before the executor gets a turn
 HOUSEKEEPING_BUDGET = 4e-4     # s: a realtime step shorter than this so far has room for a report
 HOUSEKEEPING_OVERDUE = 0.1     # s: ... and a report this late goes out in any step
+GC_PERIOD = 0.5                # s: realtime, the stepping thread's garbage collections (timing.PacedCollector)
 
 
 def _set_stamp(stamp, ns: int) -> None:
@@ -209,11 +210,12 @@ class SimBridge(GraspNode):
         self.contacts_every = _every(p["contacts_rate"], self.dt)
         self.decimation = p["state_decimation"]
         # step phase of each periodic publication: lockstep publishes them all at the steps
-        # k ≡ 0; realtime staggers them over the steps after (clock, pose, contacts and the
-        # hosted leaves' states for observers, ~0.1–0.2 ms each in rclpy), so that no one step
-        # carries them all on top of the levels' own traffic at k ≡ 0 (a step longer than 1.5 dt
-        # makes the next PD tick late)
-        phases = (0, 0, 0, 0) if self.mode == "lockstep" else (4, 2, 1, 3)
+        # k ≡ 0; realtime staggers them (clock, pose, contacts and the hosted leaves' states for
+        # observers, ~0.05–0.3 ms each in rclpy) over the steps that carry the least of the
+        # levels' own traffic — measured in the real-time tree: the PD levels' reports are
+        # captured at k ≡ 0 (mod 5) and sent at k ≡ 0, 1 (mod 5) — so that no one step carries
+        # them on top of it (a step longer than 1.5 dt makes the next PD tick late)
+        phases = (0, 0, 0, 0) if self.mode == "lockstep" else (4, 2, 7, 3)
         self._phase = dict(zip(("clock", "pose", "contacts", "observed"), phases))
 
         lockstep = self.mode == "lockstep"
@@ -267,6 +269,7 @@ class SimBridge(GraspNode):
         self.wait_stats = RunningStats()
         self.deadline_lateness = RunningStats()
         self.overruns = 0
+        self.collector = PacedCollector(GC_PERIOD)     # realtime: the stepping thread collects
         self._created = time.perf_counter()
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
 
@@ -520,6 +523,8 @@ class SimBridge(GraspNode):
             if n.diagnostics_due(now) and (spare or n.diagnostics_due(now - HOUSEKEEPING_OVERDUE)):
                 n.publish_due_diagnostics(now)
                 return
+        if spare and step_start is not None:
+            self.collector.collect_if_due(now)
 
     def _poll_hosted(self) -> None:
         # at most one hosted level's report per step: an inter-process publication costs
@@ -669,6 +674,7 @@ class SimBridge(GraspNode):
                     self.set_status(WARN, f"realtime: waiting for the first efforts of {never}")
                     self._publish_states()
                     t_pub = time.perf_counter()
+            self.collector.start(time.monotonic())    # no automatic collection while the clock runs
             self._started = True
             start = time.perf_counter()
             self._wall_start = start
@@ -707,6 +713,8 @@ class SimBridge(GraspNode):
             import traceback
             self.get_logger().error(f"realtime loop died:\n{traceback.format_exc()}")
             self.set_status(2, "realtime loop died (see log)")
+        finally:
+            self.collector.stop()
 
     # ---------------------------------------------------------- end and report
     def _rates(self) -> tuple[float, float, float]:
@@ -771,6 +779,10 @@ class SimBridge(GraspNode):
                      ("deadline_lateness_max_us", f"{1e6 * (dl.max if dl.n else 0.0):.6g}"),
                      ("overruns", str(self.overruns))]
             dl.reset()
+            gcs = self.collector.passes      # over the whole run
+            if gcs.n:
+                vals += [("gc_passes", str(gcs.n)), ("gc_pass_mean_us", f"{1e6 * gcs.mean:.6g}"),
+                         ("gc_pass_max_us", f"{1e6 * gcs.max:.6g}"), ("gc_collected", str(self.collector.collected))]
         w = self.wall
         if w is not None:
             vals += [("wall_present", "true" if w.present else "false"),

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from grasp_control.timing import Histogram, LoopStats, RunningStats
+from grasp_control.timing import Histogram, LoopStats, PacedCollector, RunningStats
 
 
 @settings(max_examples=60, deadline=None)
@@ -58,3 +58,35 @@ def test_loop_stats_counts_missed_deadlines_and_rate():
     s.reset_window()
     s.tick(7.2e-3, 7.3e-3)                      # the period across the window boundary counts
     assert s.ticks == 1 and s.periods.n == 1 and s.missed == 0
+
+
+def test_paced_collector_turns_the_automatic_collector_off_and_collects_on_its_own_schedule():
+    import gc
+    import weakref
+
+    class Node:
+        pass
+    assert gc.isenabled()
+    pc = PacedCollector(period=0.5)
+    pc.start(now=10.0)
+    try:
+        assert not gc.isenabled()
+        assert gc.get_freeze_count() > 0           # the start-up heap is out of the collector's way
+        # a reference cycle: only the cyclic collector frees it, and only when the loop says so
+        a, b = Node(), Node()
+        a.other, b.other = b, a
+        gone = weakref.ref(a)
+        del a, b
+        for _ in range(200_000):                   # well past the automatic thresholds
+            [0]
+        assert gone() is not None
+        assert not pc.collect_if_due(now=10.4)     # the period has not passed
+        assert gone() is not None and pc.passes.n == 0
+        assert pc.collect_if_due(now=10.5)
+        assert gone() is None and pc.passes.n == 1 and pc.collected >= 2
+        assert not pc.collect_if_due(now=10.9) and pc.collect_if_due(now=11.0)
+    finally:
+        pc.stop()
+    assert gc.isenabled() and gc.get_freeze_count() == 0
+    with pytest.raises(ValueError, match="period"):
+        PacedCollector(period=0.0)
