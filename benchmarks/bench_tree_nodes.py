@@ -86,18 +86,20 @@ CONFIGS = {
     "fingers": ("hand_fig4_6_one_process_fingers.yaml", FINGERS, "bridge+PD+ff in one process (sim_fingers)"),
     "hand": ("hand_fig4_6_one_process.yaml", HAND, "every level in one process (sim_hand)"),
     "realtime": ("hand_fig4_6_realtime.yaml", COLOCATED, "real-time tree (params/hand_fig4_6_realtime.yaml: "
-                 "sim_pd_fingers, SCHED_FIFO 50, ff 200 Hz, ct Kp 100)"),
+                 "sim_pd_fingers, SCHED_FIFO 50/40/30, ff 200 Hz, ct Kp 100)"),
 }
 LOCKSTEP_CONFIGS = ("separate", "colocated", "fingers", "hand")   # the real-time tree's changes are for real time
 
 
-def start_tree(mode, duration, logdir, config="separate", bridge_args=()):
+def start_tree(mode, duration, logdir, config="separate", bridge_args=(), level_args=()):
     procs = {}
     params = REPO / "params" / CONFIGS[config][0]
     for exe, name in CONFIGS[config][1]:
         extra = ["-p", f"mode:={mode}"]
         if name == "sim_bridge":
             extra += ["-p", f"duration:={duration}", *bridge_args]
+        else:
+            extra += list(level_args)
         procs[name] = H.NodeProcess(exe, "--ros-args", "-r", f"__node:={name}", "--params-file",
                                     str(params), *extra, name=name, log_dir=logdir)
     return procs
@@ -123,12 +125,15 @@ def _loops(msgs, t_from):
     return tot, last
 
 
-def realtime_run(obs, seconds, logdir, floor50, floor99, config, priority=None):
+def realtime_run(obs, seconds, logdir, floor50, floor99, config, priority=None, level_priority=None):
     import psutil
     from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
-    tag = "realtime, " + CONFIGS[config][2] + ("" if priority is None else f", realtime_priority {priority}")
+    tag = "realtime, " + CONFIGS[config][2] + ("" if priority is None else f", realtime_priority {priority}") \
+        + ("" if level_priority is None else f", levels' realtime_priority {level_priority}")
+    if level_priority is None and priority == 0:
+        level_priority = 0
     colocated = config != "separate"
     be = QoSProfile(depth=2000, reliability=ReliabilityPolicy.BEST_EFFORT)
     recv = {"js": {}, "eff": {}}
@@ -147,8 +152,10 @@ def realtime_run(obs, seconds, logdir, floor50, floor99, config, priority=None):
     obs.subscribe("/ct_hand/desired", ExpectedState)
     for topic in ("/diagnostics", "/sim/object_pose", "/ct_hand/desired"):
         obs.clear(topic)
+    # priority 0 (unless level_priority says otherwise): ordinary scheduling for every process
     procs = start_tree("realtime", seconds, logdir, config,
-                       bridge_args=() if priority is None else ["-p", f"realtime_priority:={priority}"])
+                       bridge_args=() if priority is None else ["-p", f"realtime_priority:={priority}"],
+                       level_args=() if level_priority is None else ["-p", f"realtime_priority:={level_priority}"])
     ps = {n: psutil.Process(p.pid) for n, p in procs.items()}
     time.sleep(6.0)
 
@@ -274,8 +281,12 @@ def main():
                     help="modes to run (default: both)")
     ap.add_argument("--realtime-priority", type=int, nargs="+", default=[None], metavar="P",
                     help="realtime runs: override the bridge's realtime_priority (SCHED_FIFO of its stepping "
-                         "thread; 0 = ordinary scheduling); several values = one run each (default: the params "
-                         "file's)")
+                         "thread; 0 = ordinary scheduling, for the levels too); several values = one run each "
+                         "(default: the params file's)")
+    ap.add_argument("--level-priority", type=int, nargs="+", default=[None], metavar="P",
+                    help="realtime runs: override the realtime_priority of the levels in their own processes "
+                         "(ff_fingers, ct_hand: SCHED_FIFO of their executor threads; 0 = ordinary); several "
+                         "values = one run each, for each --realtime-priority (default: the params file's)")
     a = ap.parse_args()
     from geometry_msgs.msg import PoseStamped
     logdir = Path("/tmp/bench_tree_nodes")
@@ -288,7 +299,8 @@ def main():
     obs.subscribe("/sim/object_pose", PoseStamped)
     for config in (a.configs or CONFIGS) if "realtime" in a.modes else ():
         for prio in a.realtime_priority:
-            realtime_run(obs, a.seconds, logdir, floor50, floor99, config, prio)
+            for lprio in a.level_priority:
+                realtime_run(obs, a.seconds, logdir, floor50, floor99, config, prio, lprio)
     for config in (a.configs or LOCKSTEP_CONFIGS) if "lockstep" in a.modes else ():
         rtf, sim, wall, steal = lockstep_rtf(obs, a.seconds, logdir, config)
         print(f"[lockstep] real-time factor, {CONFIGS[config][2]}: {rtf:.3f} ({sim:.2f} sim s in {wall:.1f} wall s; "

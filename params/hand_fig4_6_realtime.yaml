@@ -16,7 +16,10 @@
 #   at ff_fingers, plus ct_hand's own ~2 ms tick — and the loop (Kv s + Kp)/s^2 tolerates a delay
 #   of 32 ms with 400 / 40 (crossover 41 rad/s, phase margin 76°) but 65 ms with 100 / 20
 #   (20.6 rad/s, 76°). With 400 / 40 most real-time runs lost the grasp 0.5-1.5 s into the hold;
-# - contacts_rate 100 Hz: fewer ground-truth messages for the stepping thread and the observers.
+# - contacts_rate 100 Hz: fewer ground-truth messages for the stepping thread and the observers;
+# - ff_fingers and ct_hand under SCHED_FIFO too (realtime_priority 40 and 30, below the stepping
+#   thread's 50): with three busy programs beside the tree, the ordinary-priority ff/ct were
+#   starved (ct silent > 0.5 s, ff holding) and the grasp was lost in 1 of 3 runs.
 # Start it with:  bringup params/hand_fig4_6_realtime.yaml [--duration 10]
 #            or:  ./run_hand.sh --realtime
 bringup:
@@ -52,12 +55,14 @@ ff_fingers:
   ros__parameters:
     parent_timeout: 0.5
     mode: realtime
+    realtime_priority: 40
     rate: 200.0
     parent_rate: 100.0
 ct_hand:
   ros__parameters:
     hierarchy: fig4.6
     mode: realtime
+    realtime_priority: 30
     rate: 100.0
     parent_rate: 0.0
     state_topic: /hand/state

@@ -45,7 +45,6 @@ function calls instead of the two JointState topics of the group.
 from __future__ import annotations
 
 import math
-import os
 import sys
 import threading
 import time
@@ -60,7 +59,7 @@ from scipy.spatial.transform import Rotation
 from sensor_msgs.msg import JointState
 
 from grasp_control.nodes.common import (BEST_EFFORT_1, OK, RELIABLE_10, WARN, ConfigError, GraspNode, Param,
-                                        run_node)
+                                        run_node, set_thread_fifo)
 from grasp_control.nodes.msgs import BadMessage, check_array, check_names, ns_to_s
 from grasp_control.primitives.state import State
 from grasp_control.timing import Histogram, PacedCollector, RunningStats
@@ -297,12 +296,10 @@ class SimBridge(GraspNode):
         """SCHED_FIFO for the stepping thread (Linux: per thread, by its id); the GIL switch
         interval bounds how long the executor thread can keep it waiting for the interpreter."""
         try:
-            os.sched_setscheduler(self._thread.native_id, os.SCHED_FIFO, os.sched_param(prio))
-        except (PermissionError, OSError, AttributeError) as exc:
+            set_thread_fifo(self._thread.native_id, prio, "the stepping thread")
+        except ConfigError:
             self._stop.set()
-            raise ConfigError(f"parameter 'realtime_priority' = {prio}: cannot run the stepping thread under "
-                              f"SCHED_FIFO ({exc}); it needs root, CAP_SYS_NICE or an rtprio limit "
-                              f"(ulimit -r), or set it to 0") from None
+            raise
         sys.setswitchinterval(1e-4)
         self.get_logger().info(f"realtime: stepping thread under SCHED_FIFO priority {prio}")
 

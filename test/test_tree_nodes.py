@@ -154,7 +154,7 @@ def test_realtime_tree_tracks_lift_rotate_on_the_wall_clock(nodes, observer):
     """params/hand_fig4_6_realtime.yaml — real-time mode had never worked before issue 5's
     fixes (a best-effort writer under a reliable reader: no parent edge at all). The stepping
     thread of sim_pd_fingers runs the PD levels, their reports, inputs and /diagnostics; here
-    without SCHED_FIFO (realtime_priority 0: CI need not grant it; what FIFO buys is a
+    without SCHED_FIFO (every realtime_priority 0: CI need not grant it; what FIFO buys is a
     benchmark figure). The tree must track the lift-and-rotate as the lockstep tree does."""
     from diagnostic_msgs.msg import DiagnosticArray
     for topic, typ in (("/sim/object_pose", PoseStamped), ("/ct_hand/desired", ExpectedState),
@@ -162,7 +162,8 @@ def test_realtime_tree_tracks_lift_rotate_on_the_wall_clock(nodes, observer):
         observer.subscribe(topic, typ)
         observer.clear(topic)
     procs = start_tree(nodes, PARAMS / "hand_fig4_6_realtime.yaml", procs=COLOCATED,
-                       overrides={"sim_bridge": {"duration": 3.0, "realtime_priority": 0, "start_delay": 3.0}})
+                       overrides={"sim_bridge": {"duration": 3.0, "realtime_priority": 0, "start_delay": 3.0},
+                                  "ff_fingers": {"realtime_priority": 0}, "ct_hand": {"realtime_priority": 0}})
     assert procs["sim_bridge"].wait(120) == 0, procs["sim_bridge"].stderr()
     out = procs["sim_bridge"].stdout()
     assert "mode=realtime" in out and "steps=3000" in out, out
@@ -357,3 +358,40 @@ def test_bad_messages_on_every_input_are_rejected_counted_and_the_grasp_holds(no
     assert seen.get("/ff_fingers", {}).get("/pd_left/state", 0) >= 1
     P = np.array(poses(observer))
     assert np.hypot(*(P[-1, 1:3] - P[0, 1:3])) < 1e-3, "the grasp did not hold during the bad input"
+
+
+def test_a_level_under_sched_fifo_or_a_refusal_naming_the_parameter(monkeypatch, tmp_path, capsys):
+    """A level in its own process asks for SCHED_FIFO for its executor thread (realtime_priority);
+    where the OS refuses, it exits 2 naming the parameter instead of running on at ordinary
+    priority, and a level sharing the simulator's process may not ask at all (its ticks run in
+    the bridge's threads). In-process, with the refusal simulated and the grant recorded, so
+    the test holds whatever this machine allows."""
+    import os
+
+    from grasp_control.nodes import colocated
+    from grasp_control.nodes.common import run_node
+    from grasp_control.nodes.hand_nodes import FF_PARAMS, FFFingers
+    asked = []
+
+    def refuse(tid, policy, param):
+        asked.append((tid, policy, param.sched_priority))
+        raise PermissionError(1, "Operation not permitted")
+    monkeypatch.setattr(os, "sched_setscheduler", refuse)
+    argv = ["ff_fingers", "--ros-args", "-r", "__node:=ff_fingers_fifo_test", "-p", "mode:=realtime",
+            "-p", "realtime_priority:=40"]
+    assert run_node(FFFingers, "ff_fingers", "", FF_PARAMS, argv) == 2
+    err = capsys.readouterr().err
+    assert "parameter 'realtime_priority' = 40" in err and "SCHED_FIFO" in err and "not permitted" in err, err
+    import threading
+    assert asked == [(threading.get_native_id(), os.SCHED_FIFO, 40)]      # the thread that spins
+    asked.clear()
+    params = tmp_path / "shared.yaml"
+    params.write_text("pd_left:\n  ros__parameters:\n    side: left\n    mode: realtime\n    realtime_priority: 40\n"
+                      "pd_right:\n  ros__parameters:\n    side: right\n    mode: realtime\n"
+                      "sim_bridge:\n  ros__parameters:\n    mode: realtime\n    start_delay: 600.0\n")
+    argv = ["sim_pd_fingers", "--ros-args", "--params-file", str(params), "-r", "__node:=sim_bridge"]
+    assert run_node(lambda nodes: colocated.build(nodes, argv), "sim_pd_fingers", "", colocated._params(False),
+                    argv, several=True) == 2
+    err = capsys.readouterr().err
+    assert "parameter 'realtime_priority' = 40 of pd_left" in err and "sim_bridge's realtime_priority" in err, err
+    assert asked == []

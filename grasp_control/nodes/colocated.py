@@ -120,6 +120,10 @@ def build(nodes: list, argv: list[str], with_ff: bool = False, with_ct: bool = F
                             cli_args=_cli(files, over, ct_keys) + ["-r", "__node:=ct_hand"]))
     for n in nodes[1:]:     # a step completed inside a level's callback is taken when it returns
         n.after_callback = bridge.run_deferred
+        if n.executor_priority > 0:
+            raise ConfigError(f"parameter 'realtime_priority' = {n.executor_priority} of {n.get_name()}: in {prog} it "
+                              "runs in the simulator's threads; set sim_bridge's realtime_priority instead")
+        n.executor_priority = 0
 
 
 def _params(with_ff: bool, with_ct: bool = False):

@@ -8,7 +8,9 @@ Nodes are thin adapters: the math lives in the pure library. A node is written a
 from __future__ import annotations
 
 import math
+import os
 import sys
+import threading
 import time
 import traceback
 from dataclasses import dataclass
@@ -290,6 +292,17 @@ def _dynamic(d: ParameterDescriptor) -> ParameterDescriptor:
     return d
 
 
+def set_thread_fifo(native_id: int, prio: int, what: str) -> None:
+    """Run one thread (Linux: per thread, by its ``threading.get_native_id()``) under SCHED_FIFO
+    at ``prio``; ConfigError naming the parameter ``realtime_priority`` where the OS refuses
+    (it needs root, CAP_SYS_NICE or an rtprio limit). ``what`` names the thread for the message."""
+    try:
+        os.sched_setscheduler(native_id, os.SCHED_FIFO, os.sched_param(prio))
+    except (PermissionError, OSError, AttributeError) as exc:
+        raise ConfigError(f"parameter 'realtime_priority' = {prio}: cannot run {what} under SCHED_FIFO ({exc}); "
+                          "it needs root, CAP_SYS_NICE or an rtprio limit (ulimit -r), or set it to 0") from None
+
+
 def run_node(factory: Callable, prog: str, summary: str, params: Sequence[Param],
              argv: Sequence[str] | None = None, executor: str = "single", several: bool = False) -> int:
     """Entry point of a console script: ``--help``, init, spin, clean shutdown.
@@ -325,6 +338,10 @@ def run_node(factory: Callable, prog: str, summary: str, params: Sequence[Param]
             ex = rclpy.executors.SingleThreadedExecutor()
         for n in nodes:
             ex.add_node(n)
+        prio = max((getattr(n, "executor_priority", 0) for n in nodes), default=0)
+        if prio > 0:       # the thread that spins, i.e. this one (DDS's threads exist already: unchanged)
+            set_thread_fifo(threading.get_native_id(), prio, f"{prog}'s executor thread")
+            nodes[0].get_logger().info(f"realtime: executor thread under SCHED_FIFO priority {prio}")
         ex.spin()
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
         code = 0

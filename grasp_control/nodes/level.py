@@ -50,6 +50,11 @@ LEVEL_PARAMS = [
     Param("stale_periods", float, 5.0, "real time: a report window in which the parent's expected state was "
           "older than this many parent periods at one of this level's ticks is a WARN ('stale input') on "
           "/diagnostics", range=(1.0, 1e6)),
+    Param("realtime_priority", int, 0, "realtime, a level in its own process: run its executor thread (where "
+          "it ticks) under SCHED_FIFO at this priority, 1-99 — below sim_bridge's, so the 1 kHz loop still comes "
+          "first — so that other programs cannot starve it (needs root, CAP_SYS_NICE or an rtprio limit; "
+          "refused with an error otherwise); 0 = ordinary scheduling. A level sharing the simulator's process "
+          "runs in its threads: set sim_bridge's realtime_priority there", range=(0, 99)),
     Param("observer_rate", float, 0.0, "when the parent level is in this process (sim_fingers, sim_hand) it gets every "
           "state by function call and the state topic only serves observers and bags: publish it at this "
           "rate (Hz; must divide the parent's rate); 0 = at every tick the parent is due, as when the parent "
@@ -89,6 +94,9 @@ class LevelNode(GraspNode):
         if r and abs(pr / r - round(pr / r)) > 1e-9:
             raise ConfigError(f"parameter 'observer_rate' = {r} must divide the parent's rate {pr}")
         self.lockstep = p["mode"] == "lockstep"
+        # common.run_node puts the executor thread under SCHED_FIFO at this priority (realtime only,
+        # as sim_bridge's: a params file for real time also runs in lockstep with --mode lockstep)
+        self.executor_priority = 0 if self.lockstep else p["realtime_priority"]
         # lockstep: reliable, keep_last 10. (A deeper history was tried: with a killed reader still
         # matched until its DDS lease expires, a 1000-deep reliable writer slowed the whole tree to
         # ~1 % of its rate.)
