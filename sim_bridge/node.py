@@ -111,7 +111,7 @@ PARAMS = [
           "'TOPIC=N' entry's TOPIC has at least N subscriptions in the ROS graph, counting the tree's own: for "
           "an observer or a recorder that must see the run from t_0 (e.g. '/left/effort_command=2' is the "
           "bridge's own subscription plus one; a recorder subscribes only once the topic has a publisher, so "
-          "list the topics it records); [] = no such wait"),
+          "list the topics it records) — then 1 s more, for the tree's other writers to match them; [] = no such wait"),
 ]
 SUMMARY = __doc__.strip().splitlines()[0]
 
@@ -119,6 +119,7 @@ CLOCK_QOS = BEST_EFFORT_1          # like `ros2 bag play --clock`: best effort, 
 LOCKSTEP_SLICE = 0.02          # s of wall time a lockstep run steps before the executor gets a turn
 HOUSEKEEPING_BUDGET = 4e-4     # s: a realtime step shorter than this so far has room for a report
 HOUSEKEEPING_OVERDUE = 0.1     # s: ... and a report this late goes out in any step
+SUBSCRIBER_SETTLE = 1.0        # s: wait_for_subscribers met, then this long for the other writers to match
 GC_PERIOD = 0.5                # s: realtime, the stepping thread's garbage collections (timing.PacedCollector)
 
 
@@ -204,6 +205,7 @@ class SimBridge(GraspNode):
                 raise ConfigError("parameter 'disturbance': the model has no object to push")
             self._dist_step = int(round(dist[0] / self.dt))
         self._wait_subs = _parse_wait_for_subscribers(p["wait_for_subscribers"])
+        self._subs_met_at: float | None = None
         self.duration_steps = int(round(p["duration"] / self.dt)) if p["duration"] > 0 else None
         self.clock_every = _every(p["clock_rate"], self.dt)
         self.contacts_every = _every(p["contacts_rate"], self.dt)
@@ -568,7 +570,19 @@ class SimBridge(GraspNode):
                  if (c := self.count_subscribers(t)) < n]
         if short:
             self.set_status(OK, "waiting for subscribers (parameter 'wait_for_subscribers'): " + ", ".join(short))
-        return not short
+            self._subs_met_at = None
+            return False
+        if self._wait_subs:
+            # this node sees the subscriptions; the other writers of those topics (a PD node's
+            # efforts) discover them on their own, and drop what they publish before: SUBSCRIBER_SETTLE
+            # more (a PD writer matched a waiting observer 0.8 s after the first step once)
+            now = time.monotonic()
+            if self._subs_met_at is None:
+                self._subs_met_at = now
+            if now - self._subs_met_at < SUBSCRIBER_SETTLE:
+                self.set_status(OK, "waiting for subscribers (parameter 'wait_for_subscribers'): matching")
+                return False
+        return True
 
     def _lockstep_tick(self) -> None:
         """Wall-clock timer: start when the controllers are connected; enforce the timeout."""

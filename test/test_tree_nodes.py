@@ -88,7 +88,7 @@ def _efforts(nodes, observer, tag):
     # the observer must be subscribed before the first step (lockstep waits for the tree's own
     # edges; wait_for_subscribers adds the observer's: the bridge's own effort subscription + 1)
     procs = start_tree(nodes, PARAMS / "hand_fig4_6.yaml", overrides={"sim_bridge": {
-        "duration": 1.2, "wait_for_subscribers": [f"{topic}=2", "/sim/object_pose=1"]}})
+        "duration": 1.2, "start_delay": 3.0, "wait_for_subscribers": [f"{topic}=2", "/sim/object_pose=1"]}})
     procs["sim_bridge"].wait(180)
     for p in procs.values():
         p.stop()

@@ -23,6 +23,7 @@ from rclpy.callback_groups import CallbackGroup
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
 
+from grasp_control.nodes.executor import LeanExecutor
 from grasp_control.timing import LoopStats
 
 # diagnostic levels as ints (DiagnosticStatus.OK etc. are bytes in rclpy)
@@ -304,7 +305,7 @@ def set_thread_fifo(native_id: int, prio: int, what: str) -> None:
 
 
 def run_node(factory: Callable, prog: str, summary: str, params: Sequence[Param],
-             argv: Sequence[str] | None = None, executor: str = "single", several: bool = False) -> int:
+             argv: Sequence[str] | None = None, several: bool = False) -> int:
     """Entry point of a console script: ``--help``, init, spin, clean shutdown.
 
     ``factory()`` returns the node. With ``several=True``, ``factory(nodes)`` builds several
@@ -331,11 +332,7 @@ def run_node(factory: Callable, prog: str, summary: str, params: Sequence[Param]
             factory(nodes)
         else:
             nodes.append(factory())
-        if executor == "events":
-            from rclpy.experimental import EventsExecutor
-            ex = EventsExecutor()
-        else:
-            ex = rclpy.executors.SingleThreadedExecutor()
+        ex = LeanExecutor()
         for n in nodes:
             ex.add_node(n)
         prio = max((getattr(n, "executor_priority", 0) for n in nodes), default=0)

@@ -192,7 +192,9 @@ def main(argv=None) -> int:
 
 def _play(args, argv, reader, topics, classes, qos, remap) -> int:
     import rclpy
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.executors import ExternalShutdownException
+
+    from grasp_control.nodes.executor import LeanExecutor
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
     from std_srvs.srv import Trigger
 
@@ -268,7 +270,7 @@ def _play(args, argv, reader, topics, classes, qos, remap) -> int:
     threads = [threading.Thread(target=play, daemon=True)]
     if args.clock is not None:
         threads.append(threading.Thread(target=clock_loop, args=(args.clock,), daemon=True))
-    ex = SingleThreadedExecutor()
+    ex = LeanExecutor()
     ex.add_node(node)
     t0 = time.monotonic()
     for th in threads:

@@ -36,7 +36,6 @@ from grasp_control.tools.bagfmt import BagError, TopicInfo
 PROG = "bag_record"
 REORDER_WINDOW_NS = 100_000_000
 FLUSH_INTERVAL_S = 0.5
-MAX_BATCH = 200
 
 
 def parser() -> argparse.ArgumentParser:
@@ -130,7 +129,9 @@ def main(argv=None) -> int:
 
 def _record(args, argv, writer: bagfmt.BagWriter) -> int:
     import rclpy
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.executors import ExternalShutdownException
+
+    from grasp_control.nodes.executor import LeanExecutor
     from rclpy.parameter import Parameter
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -150,22 +151,6 @@ def _record(args, argv, writer: bagfmt.BagWriter) -> int:
         return clock.now().nanoseconds if sim else time.time_ns()
 
     def make_cb(topic):
-        def cb(data, info):
-            one(data, info)
-            # The SingleThreadedExecutor takes ONE message per subscription per wait-set
-            # iteration (~0.3 ms each here); at 1 kHz a backlog of up to 1 s built up. Take
-            # what is already queued on this subscription now (the executor's own take call).
-            sub = subs.get(topic)
-            for _ in range(MAX_BATCH):
-                try:
-                    with sub.handle:
-                        got = sub.handle.take_message(sub.msg_type, True)
-                except Exception:
-                    return
-                if got is None:
-                    return
-                one(*got)
-
         def one(data, info):
             lt = clock.now().nanoseconds if sim else info["received_timestamp"]
             seq = info.get("publication_sequence_number") or 0
@@ -178,7 +163,7 @@ def _record(args, argv, writer: bagfmt.BagWriter) -> int:
                     if seq > st[1] + 1:
                         st[2] += seq - st[1] - 1
                     st[1] = max(st[1], seq)
-        return cb
+        return one
 
     def discover():
         names = dict(node.get_topic_names_and_types())
@@ -217,7 +202,7 @@ def _record(args, argv, writer: bagfmt.BagWriter) -> int:
     node.create_timer(0.2, discover, clock=wall)
     node.create_timer(0.05, lambda: writer.drain(now_ns() - REORDER_WINDOW_NS), clock=wall)
     discover()
-    ex = SingleThreadedExecutor()
+    ex = LeanExecutor()      # takes every queued message of a ready subscription per wake-up
     ex.add_node(node)
     t0 = time.monotonic()
     try:

@@ -131,7 +131,8 @@ class Summary:
         n.create_subscription(RobotState, "/hand/state", self._est, be)
         n.create_subscription(ContactArray, "/sim/contacts", self._contacts, be)
         n.create_subscription(DiagnosticArray, "/diagnostics", self._diag, be)
-        self.ex = rclpy.executors.SingleThreadedExecutor(context=self.ctx)
+        from grasp_control.nodes.executor import LeanExecutor
+        self.ex = LeanExecutor(context=self.ctx)
         self.ex.add_node(n)
         self._stop = False
         self.th = threading.Thread(target=self._spin, daemon=True)
