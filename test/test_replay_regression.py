@@ -34,7 +34,9 @@ def test_replaying_recorded_leaf_states_reproduces_the_recorded_efforts(nodes, o
     # no simulator here: the recorder's subscriptions (its only ones on the commands) before any state
     observer.wait_for(lambda: all(observer.node.count_subscribers(t) >= 1 for t in COMMANDS), 60,
                       "bag_record_replay to subscribe to the commands", procs=[rec2, *tree.values()])
-    play = nodes("bag_play", str(live), "--topics", *LEAF_STATES, "--rate", "0.1",
+    # rate 0.05: 20 ms of wall time per 1 ms state (at 0.1 the tree once took > 10 ms to answer
+    # the state at 0.504 s, the first ticks of the lift, on a loaded machine, and skipped it)
+    play = nodes("bag_play", str(live), "--topics", *LEAF_STATES, "--rate", "0.05",
                  "--wait-for-subscribers", "60", "--delay", "1.0", name="bag_play")
     assert play.wait(300) == 0, play.stderr()[-2000:]
     import time

@@ -40,6 +40,11 @@ __all__ = ["LeanExecutor"]
 # the others waiting)
 MAX_TAKE = 100
 EVENTS_PERIOD = 0.1      # s (monotonic) between polls of the waitables (QoS events)
+# longest single wait (s) when the caller asks for none (spin()): the executor then looks again,
+# as a guard against a wake-up lost between the wait set and the middleware (not observed in its
+# tests; one lockstep tree stalled once in a fresh-clone run of the suite with the levels silent,
+# cause unknown), at 10 extra wake-ups a second (~35 µs each)
+MAX_WAIT = 0.1
 
 
 def _run(ctx, entity, fn, *args):
@@ -151,7 +156,8 @@ class LeanExecutor(Executor):
             ws.add_client(c.handle)
         for s in services:
             ws.add_service(s.handle)
-        ws.wait(timeout_sec_to_nsec(timeout_sec))
+        ws.wait(timeout_sec_to_nsec(MAX_WAIT if timeout_sec is None or timeout_sec < 0
+                                    else min(timeout_sec, MAX_WAIT)))
         if self._is_shutdown:
             raise ShutdownException()
         if not self._context.ok():
