@@ -256,6 +256,47 @@ def test_a_realtime_level_warns_of_a_stale_parent_input_and_recovers(nodes, obse
     assert pd.alive()
 
 
+def test_a_lockstep_level_says_its_state_again_to_a_parent_that_never_answered(nodes, observer):
+    """Lockstep start-up: a state sent before the parent's reader matched — or to a matched
+    reader of a process already gone — is lost, and parent and level would wait for each other
+    for ever. The level says its pending state again every parent_timeout while the parent has
+    never answered; a level whose daughter (here the simulator) says its last state again
+    answers it again. The test plays the simulator and the parent around a real pd_finger."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    rel = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    # topics of its own: a pd_left of the test before may still be leaving the graph
+    states = observer.subscribe("/pd_resend/state", RobotState)
+    efforts = observer.subscribe("/resend_test/effort_command", JointState)
+    js = observer.publisher("/resend_test/joint_states", JointState, rel)
+    ex = observer.publisher("/pd_resend/expected", ExpectedState, rel)
+    pd = nodes("pd_finger", "--ros-args", "-r", "__node:=pd_resend", "-r", "/left/joint_states:=/resend_test/joint_states",
+               "-r", "/left/effort_command:=/resend_test/effort_command", "-p", "side:=left", "-p", "mode:=lockstep",
+               "-p", "parent_rate:=500.0", "-p", "parent_timeout:=0.5", name="pd_resend")
+    observer.wait_for(lambda: js.get_subscription_count() > 0 and ex.get_subscription_count() > 0, 30,
+                      "pd_resend's subscriptions", [pd])
+    q = [0.4, 0.9]
+    m = JointState(name=["left_j1", "left_j2"], position=q, velocity=[0.0, 0.0], effort=[0.0, 0.0])
+    js.publish(m)                                        # the state at t = 0
+    observer.wait_for(lambda: len(states) >= 1, 20, "pd_left's state at t = 0", [pd])
+    # the parent "missed" it: no answer; the level must say it again (every parent_timeout)
+    observer.wait_for(lambda: len(states) >= 3, 10, "pd_left to say its state again", [pd])
+    assert all(stamp(s_) == 0.0 for s_ in list(states)), [stamp(s_) for s_ in list(states)]
+    assert not efforts, "no effort before the parent answered"
+    e = ExpectedState(name=["left_j1", "left_j2"], position=q, velocity=[0.0, 0.0], acceleration=[0.0, 0.0],
+                      force=[0.0, 0.0])
+    ex.publish(e)                                        # the answer for t = 0
+    observer.wait_for(lambda: len(efforts) >= 1, 10, "pd_left's effort for t = 0", [pd])
+    n_states = len(states)
+    time.sleep(1.2)
+    assert len(states) == n_states, "the level kept saying its state after the parent answered"
+    # the simulator says t = 0 again (its effort was lost): the level answers again, the same effort
+    js.publish(m)
+    observer.wait_for(lambda: len(efforts) >= 2, 10, "pd_left to send its effort again", [pd])
+    a, b = list(efforts)[:2]
+    assert stamp(a) == stamp(b) == 0.0 and list(a.effort) == list(b.effort)
+    assert pd.alive()
+
+
 def test_killing_the_hand_node_leaves_the_fingers_holding_and_restart_resumes(nodes, observer):
     observer.subscribe("/sim/object_pose", PoseStamped)
     observer.subscribe("/diagnostics", DiagnosticArray)

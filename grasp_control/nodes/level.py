@@ -123,6 +123,9 @@ class LevelNode(GraspNode):
         self._matched = False
         self._last_t = None
         self.ticks = 0
+        self.resent_states = 0    # lockstep: our state re-sent to a parent that never answered
+        self.resent_commands = 0  # lockstep: our last commands re-sent to a daughter that asked again
+        self._resent_at = 0.0
         self.stats = self.loop("tick", 1.0 / p["rate"])
         # real time: sim-time age of the parent's expected state at each tick (t − its stamp):
         # the delay the extrapolation x_e(t) bridges, one parent period plus the latency above
@@ -157,6 +160,10 @@ class LevelNode(GraspNode):
         if self._last_t is not None and t <= self._last_t + 1e-12:
             if not self.lockstep and self._pending_t is not None and abs(t - self._pending_t) < 1e-9:
                 self._publish_state(t)   # real-time start-up: t_0 again, so our state may have been lost
+            elif self.lockstep and self._pending_t is None and abs(t - self._last_t) < 1e-9:
+                # lockstep: a daughter (or the simulator) says its last state again — it has not got
+                # our answer (e.g. a reader matched only after it was sent): say the answer again
+                self.resent_commands += sum(1 for d in self.daughters if getattr(d, "resend", None) and d.resend())
             return
         if not self._edges_matched():
             self._deferred_t = t      # the watchdog runs it once discovery has matched every edge
@@ -313,6 +320,12 @@ class LevelNode(GraspNode):
                    and now - max(self._pending_since, self.parent_wall) > timeout)
         if self._pending_t is not None and self.parent_wall is None and now - self._pending_since > timeout:
             self.set_status(WARN, "waiting for the parent's first expected state")
+            if self.lockstep and now - self._resent_at > timeout:
+                # the parent may never have got our state (its reader matched after we sent it,
+                # or the match we saw was a reader of a process that is gone): say it again
+                self._resent_at = now
+                self.resent_states += 1
+                self._publish_state(self._pending_t)
         silent = (not self.lockstep and self.p["parent_rate"] > 0 and self.parent_wall is not None
                   and now - self.parent_wall > timeout)
         if (waiting or silent) and not self.holding:
@@ -389,5 +402,7 @@ class LevelNode(GraspNode):
             self.stale_ticks = 0
         extra.append(("waiting_for_parent_at", "" if self._pending_t is None else f"{self._pending_t:.4f}"))
         extra.append(("daughter_last_stamps", ",".join(f"{d.latest.t:.4f}" if d.latest else "-" for d in self.daughters)))
+        if self.lockstep:
+            extra += [("resent_states", str(self.resent_states)), ("resent_commands", str(self.resent_commands))]
         return extra + [("ticks", str(self.ticks)), ("holding", str(self.holding)),
                 ("last_tick_sim_time", f"{self._last_t if self._last_t is not None else float('nan'):.4f}")]

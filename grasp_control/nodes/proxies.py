@@ -107,7 +107,15 @@ class StateProxy(_LevelProxy):
         self.push(s, s.M, s.C, s.N)
 
     def wr(self, e: Expected) -> None:
-        self._pub.publish(expected_to_msg(Expected(e.t, e.x, e.xd, e.xdd, e.F, e.Fi, e.xdi, self.names)))
+        self._last_msg = expected_to_msg(Expected(e.t, e.x, e.xd, e.xdd, e.F, e.Fi, e.xdi, self.names))
+        self._pub.publish(self._last_msg)
+
+    def resend(self) -> bool:
+        """Publish the last expected state again (lockstep: the daughter says it has not got it)."""
+        m = getattr(self, "_last_msg", None)
+        if m is not None:
+            self._pub.publish(m)
+        return m is not None
 
     def describe(self) -> str:
         return f"{self.name}: PROXY of another node ({self.state_topic} up, {self.expected_topic} down), " \
@@ -217,7 +225,15 @@ class JointLeafProxy(_Leaf):
         m.name = list(self.names)
         m.effort = [float(v) for v in e.F]
         self.last_effort = np.asarray(e.F, dtype=float)
+        self._last_msg = m
         self._pub.publish(m)
+
+    def resend(self) -> bool:
+        """Publish the last effort command again (lockstep: the simulator sent its state again)."""
+        m = getattr(self, "_last_msg", None)
+        if m is not None:
+            self._pub.publish(m)
+        return m is not None
 
     def describe(self) -> str:
         return f"{self.name}: DEFINE leaf behind {self.state_topic} / {self.effort_topic}, dims {self._dims()}; " \
