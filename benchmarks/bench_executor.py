@@ -81,7 +81,6 @@ def main():
         setups[kind] = (ex, pub, sub, got)
     time.sleep(0.5)
     best = {k: math.inf for k in setups}
-    floor = math.inf
     for rep in range(5):
         for kind, (ex, pub, sub, got) in setups.items():
             best[kind] = min(best[kind], per_wakeup_us(ex, pub, got, a.n))

@@ -123,7 +123,6 @@ def build(nodes: list, argv: list[str], with_ff: bool = False, with_ct: bool = F
         if n.executor_priority > 0:
             raise ConfigError(f"parameter 'realtime_priority' = {n.executor_priority} of {n.get_name()}: in {prog} it "
                               "runs in the simulator's threads; set sim_bridge's realtime_priority instead")
-        n.executor_priority = 0
 
 
 def _params(with_ff: bool, with_ct: bool = False):

@@ -84,13 +84,13 @@ class LeanExecutor(Executor):
         """(subs, timers, guards, clients, services, waitables, handle stack, wait set, events wait set)."""
         stack = ExitStack()
 
-        def held(entities):
+        def held(entities, in_use=lambda e: e.handle):
             out = []
             for e in entities:
                 if not e.callback_group.can_execute(e):
                     continue
                 try:
-                    stack.enter_context(e.handle)
+                    stack.enter_context(in_use(e))
                     out.append(e)
                 except Exception:          # InvalidHandle: destroyed meanwhile
                     pass
@@ -101,14 +101,7 @@ class LeanExecutor(Executor):
         guards = held(g for n in nodes for g in n.guards)
         clients = held(c for n in nodes for c in n.clients)
         services = held(s for n in nodes for s in n.services)
-        waitables = []
-        for w in (w for n in nodes for w in n.waitables):
-            if w.callback_group.can_execute(w):
-                try:
-                    stack.enter_context(w)
-                    waitables.append(w)
-                except Exception:
-                    pass
+        waitables = held((w for n in nodes for w in n.waitables), in_use=lambda w: w)   # a waitable is its own handle
         own = [self._guard, self._sigint_gc]
         for g in own:
             stack.enter_context(g.handle)

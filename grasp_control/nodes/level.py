@@ -163,7 +163,7 @@ class LevelNode(GraspNode):
             elif self.lockstep and self._pending_t is None and abs(t - self._last_t) < 1e-9:
                 # lockstep: a daughter (or the simulator) says its last state again — it has not got
                 # our answer (e.g. a reader matched only after it was sent): say the answer again
-                self.resent_commands += sum(1 for d in self.daughters if getattr(d, "resend", None) and d.resend())
+                self.resent_commands += sum(d.resend() for d in self.daughters)
             return
         if not self._edges_matched():
             self._deferred_t = t      # the watchdog runs it once discovery has matched every edge

@@ -56,6 +56,22 @@ class _Proxy(Robot):
         if self.on_message is not None:
             self.on_message(state)
 
+    _last_msg = None      # the last command sent over a topic (proxies of another process)
+
+    def _send(self, msg) -> None:
+        """Publish a command to the daughter node, kept for :meth:`resend`."""
+        self._last_msg = msg
+        self._pub.publish(msg)
+
+    def resend(self) -> bool:
+        """Publish the last command again (lockstep: the daughter, or the simulator, says its last
+        state again — it has not got the answer); False if there is none (nothing sent yet, or
+        a daughter in this process, which gets its commands by function call)."""
+        if self._last_msg is None:
+            return False
+        self._pub.publish(self._last_msg)
+        return True
+
 
 class _LevelProxy(_Proxy):
     """A daughter LEVEL in another node: its M, C, N are what it sent up with its state (None
@@ -107,15 +123,7 @@ class StateProxy(_LevelProxy):
         self.push(s, s.M, s.C, s.N)
 
     def wr(self, e: Expected) -> None:
-        self._last_msg = expected_to_msg(Expected(e.t, e.x, e.xd, e.xdd, e.F, e.Fi, e.xdi, self.names))
-        self._pub.publish(self._last_msg)
-
-    def resend(self) -> bool:
-        """Publish the last expected state again (lockstep: the daughter says it has not got it)."""
-        m = getattr(self, "_last_msg", None)
-        if m is not None:
-            self._pub.publish(m)
-        return m is not None
+        self._send(expected_to_msg(Expected(e.t, e.x, e.xd, e.xdd, e.F, e.Fi, e.xdi, self.names)))
 
     def describe(self) -> str:
         return f"{self.name}: PROXY of another node ({self.state_topic} up, {self.expected_topic} down), " \
@@ -225,15 +233,7 @@ class JointLeafProxy(_Leaf):
         m.name = list(self.names)
         m.effort = [float(v) for v in e.F]
         self.last_effort = np.asarray(e.F, dtype=float)
-        self._last_msg = m
-        self._pub.publish(m)
-
-    def resend(self) -> bool:
-        """Publish the last effort command again (lockstep: the simulator sent its state again)."""
-        m = getattr(self, "_last_msg", None)
-        if m is not None:
-            self._pub.publish(m)
-        return m is not None
+        self._send(m)
 
     def describe(self) -> str:
         return f"{self.name}: DEFINE leaf behind {self.state_topic} / {self.effort_topic}, dims {self._dims()}; " \

@@ -193,10 +193,10 @@ def main(argv=None) -> int:
 def _play(args, argv, reader, topics, classes, qos, remap) -> int:
     import rclpy
     from rclpy.executors import ExternalShutdownException
-
-    from grasp_control.nodes.executor import LeanExecutor
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
     from std_srvs.srv import Trigger
+
+    from grasp_control.nodes.executor import LeanExecutor
 
     rclpy.init(args=argv)
     node = rclpy.create_node("bag_player")

@@ -130,10 +130,10 @@ def main(argv=None) -> int:
 def _record(args, argv, writer: bagfmt.BagWriter) -> int:
     import rclpy
     from rclpy.executors import ExternalShutdownException
-
-    from grasp_control.nodes.executor import LeanExecutor
     from rclpy.parameter import Parameter
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    from grasp_control.nodes.executor import LeanExecutor
 
     rclpy.init(args=argv)
     overrides = [Parameter("use_sim_time", Parameter.Type.BOOL, True)] if args.use_sim_time else []
