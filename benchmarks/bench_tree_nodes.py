@@ -14,7 +14,11 @@ Measured in the same run:
   the state-to-effort latency is measured inside the bridge (push → torque back, whole run).
   Each real-time run also prints the box tracking error against ct_hand's desired trajectory
   (a tree whose levels are on time but lose the grasp is no success) and, per level, how old
-  the parent's expected state was at its ticks.
+  the parent's expected state was at its ticks, and, just before it, the machine's own floor for
+  the on-time figure: a bare 1 kHz loop paced the same way at the same priority, in C
+  (benchmarks/c/pacing_floor.c, if a C compiler exists) and in Python, idle and burning 0.5 ms
+  of CPU per step (the stepping thread's mean work) — on this VM it misses ticks too, and the
+  hypervisor's steal grows with the CPU the loop uses.
 
     . ./env.sh && python benchmarks/bench_tree_nodes.py [--seconds 10] [--configs ...]
         [--modes realtime lockstep] [--realtime-priority P ...]
@@ -72,6 +76,54 @@ def floor_latency(obs, n=2000):
         rtts.append(time.perf_counter() - t0)
     p.kill()
     return np.array(rtts)
+
+
+PACING = textwrap.dedent("""
+    import os, sys, time
+    from grasp_control.timing import DeadlinePacer, LoopStats
+    seconds, work, prio = float(sys.argv[1]), float(sys.argv[2]), int(sys.argv[3])
+    if prio:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(prio))
+    stats, pacer = LoopStats(1e-3), DeadlinePacer(1e-3, time.perf_counter())
+    end = time.perf_counter() + seconds
+    while True:
+        woke, _ = pacer.wait()
+        if woke > end:
+            break
+        while time.perf_counter() < woke + work:    # the step's work, as busy CPU time
+            pass
+        stats.tick(woke, time.perf_counter())
+    print(stats.ticks, stats.missed, pacer.overruns)
+""")
+
+
+def _c_floor_binary(logdir: Path) -> Path | None:
+    """benchmarks/c/pacing_floor.c built with the system's C compiler (None if there is none)."""
+    exe = logdir / "pacing_floor"
+    src = REPO / "benchmarks" / "c" / "pacing_floor.c"
+    if exe.exists() and exe.stat().st_mtime > src.stat().st_mtime:
+        return exe
+    for cc in ("cc", "gcc", "clang"):
+        try:
+            subprocess.run([cc, "-O2", "-o", str(exe), str(src)], check=True, capture_output=True)
+            return exe
+        except (OSError, subprocess.CalledProcessError):
+            continue
+    return None
+
+
+def pacing_floor(seconds, work, prio, c_exe=None):
+    """The machine's own floor for the on-time figure: a loop paced like the bridge's stepping
+    thread (absolute 1 kHz deadlines, the same SCHED_FIFO priority, the same 1.5 T criterion)
+    that does nothing but burn ``work`` seconds of CPU per step, alone, for ``seconds``: in Python
+    (timing.DeadlinePacer) or, with ``c_exe``, the C loop of benchmarks/c/pacing_floor.c.
+    Returns (on-time fraction, ticks, steal seconds during it)."""
+    steal0 = _steal_s()
+    cmd = [str(c_exe)] if c_exe else [sys.executable, "-c", PACING]
+    out = subprocess.run([*cmd, str(seconds), str(work), str(prio)], capture_output=True,
+                         text=True, check=True).stdout.split()
+    ticks, missed = int(out[0]), int(out[1])
+    return 1.0 - missed / max(ticks, 1), ticks, _steal_s() - steal0
 
 
 SEPARATE = [("pd_finger", "pd_left"), ("pd_finger", "pd_right"), ("ff_fingers", "ff_fingers"),
@@ -152,6 +204,19 @@ def realtime_run(obs, seconds, logdir, floor50, floor99, config, priority=None, 
     obs.subscribe("/ct_hand/desired", ExpectedState)
     for topic in ("/diagnostics", "/sim/object_pose", "/ct_hand/desired"):
         obs.clear(topic)
+    # the machine's floor just before the tree: the same pacing with no work, and with the
+    # stepping thread's mean work (~0.5 ms per step), at the bridge's priority
+    floor_prio = priority if priority is not None else (50 if config == "realtime" else 0)
+    c_exe = _c_floor_binary(logdir)
+    if c_exe is None:
+        print(f"[{tag}] floor: no C compiler (cc, gcc, clang) here, so only the Python floor")
+    for lang, exe in (("C", c_exe), ("Python", None)):
+        if lang == "C" and exe is None:
+            continue
+        for work in (0.0, 0.5e-3):
+            on, ticks, st = pacing_floor(min(seconds, 8.0), work, floor_prio, exe)
+            print(f"[{tag}] floor: a bare 1 kHz loop in {lang} (SCHED_FIFO {floor_prio}, {1e3 * work:.1f} ms of busy "
+                  f"CPU per step) on time {100 * on:.2f} % of {ticks} ticks; steal {st:.2f} s")
     # priority 0 (unless level_priority says otherwise): ordinary scheduling for every process
     procs = start_tree("realtime", seconds, logdir, config,
                        bridge_args=() if priority is None else ["-p", f"realtime_priority:={priority}"],

@@ -177,3 +177,36 @@ class PacedCollector:
             gc.unfreeze()
             gc.enable()
             self._last = None
+
+
+class DeadlinePacer:
+    """Absolute deadlines for a periodic loop: the n-th :meth:`wait` returns at
+    ``start + n·period`` (no drift: a late iteration is caught up by shorter sleeps after it).
+    A loop that falls behind by more than ``resync_periods`` periods (a machine stall) restarts
+    its schedule from that moment instead of running the missed iterations back to back;
+    ``overruns`` counts those restarts. ``clock``/``sleep`` default to ``time.perf_counter`` and
+    ``time.sleep`` (injectable for tests)."""
+
+    def __init__(self, period: float, start: float, resync_periods: float = 50.0,
+                 clock=time.perf_counter, sleep=time.sleep):
+        if not (period > 0 and math.isfinite(period)):
+            raise ValueError(f"DeadlinePacer: period must be a positive finite number, got {period!r}")
+        self.period = period
+        self.resync_periods = resync_periods
+        self.overruns = 0
+        self._base, self._n = start, 0
+        self._clock, self._sleep = clock, sleep
+
+    def wait(self) -> tuple[float, float]:
+        """Sleep until the next deadline; returns (wake-up time, lateness ≥ 0 against the deadline)."""
+        self._n += 1
+        deadline = self._base + self._n * self.period
+        now = self._clock()
+        if deadline > now:
+            self._sleep(deadline - now)
+        woke = self._clock()
+        late = woke - deadline
+        if late > self.resync_periods * self.period:
+            self.overruns += 1
+            self._base, self._n = woke, 0
+        return woke, max(0.0, late)

@@ -90,3 +90,29 @@ def test_paced_collector_turns_the_automatic_collector_off_and_collects_on_its_o
     assert gc.isenabled() and gc.get_freeze_count() == 0
     with pytest.raises(ValueError, match="period"):
         PacedCollector(period=0.0)
+
+
+def test_deadline_pacer_keeps_absolute_deadlines_and_restarts_after_a_stall():
+    """Oracle: deadlines start + n·T computed by hand on a fake clock."""
+    from grasp_control.timing import DeadlinePacer
+    clock = [10.0]
+    slept = []
+
+    def sleep(s):
+        slept.append(s)
+        clock[0] += s
+    p = DeadlinePacer(0.001, 10.0, resync_periods=50, clock=lambda: clock[0], sleep=sleep)
+    woke, late = p.wait()
+    assert woke == pytest.approx(10.001) and late == pytest.approx(0.0)
+    clock[0] += 0.0015                     # an iteration 0.5 ms too long: no sleep, late 0.5 ms
+    woke, late = p.wait()
+    assert woke == pytest.approx(10.0025) and late == pytest.approx(0.0005) and len(slept) == 1
+    woke, late = p.wait()                  # caught up: the next deadline is still start + 3 T
+    assert woke == pytest.approx(10.003) and late == pytest.approx(0.0)
+    clock[0] += 0.2                        # a stall of 200 periods: schedule restarted from the wake-up
+    woke, late = p.wait()
+    assert late == pytest.approx(0.2 - 0.001) and p.overruns == 1
+    woke2, late2 = p.wait()
+    assert woke2 == pytest.approx(woke + 0.001) and late2 == pytest.approx(0.0)
+    with pytest.raises(ValueError, match="period"):
+        DeadlinePacer(0.0, 0.0)
