@@ -62,7 +62,7 @@ from grasp_control.nodes.common import (BEST_EFFORT_1, OK, RELIABLE_10, WARN, Co
                                         run_node, set_thread_fifo)
 from grasp_control.nodes.msgs import BadMessage, check_array, check_names, ns_to_s
 from grasp_control.primitives.state import State
-from grasp_control.timing import Histogram, PacedCollector, RunningStats
+from grasp_control.timing import DeadlinePacer, Histogram, PacedCollector, RunningStats
 from grasp_control_msgs.msg import Contact, ContactArray
 from sim_bridge import model_path
 from sim_bridge.plant import Plant, WallRelease
@@ -70,6 +70,7 @@ from sim_bridge.plant import Plant, WallRelease
 __all__ = ["SimBridge", "PARAMS", "SCENARIOS", "main"]
 
 # scenario -> (bundled model, default keyframe)
+SATURATED = "efforts clamped at the motors' torque limits"
 SCENARIOS = {"hand": ("planar_hand.xml", "grasp"), "scara": ("scara_wall.xml", "home")}
 
 PARAMS = [
@@ -269,7 +270,9 @@ class SimBridge(GraspNode):
         self.stale_efforts = 0
         self.wait_stats = RunningStats()
         self.deadline_lateness = RunningStats()
-        self.overruns = 0
+        self._saturated_reported = 0
+        self._status_before_saturation = (OK, "ok")
+        self.pacer: DeadlinePacer | None = None     # real time: the stepping thread's schedule
         self.collector = PacedCollector(GC_PERIOD)     # realtime: the stepping thread collects
         self._created = time.perf_counter()
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -691,19 +694,10 @@ class SimBridge(GraspNode):
             self._wall_start = start
             self._win_wall, self._win_k = start, 0
             self.set_status(OK, "realtime: stepping")
-            dt = self.dt
-            base, k0 = start, 0
+            self.pacer = DeadlinePacer(self.dt, start)   # a stall > 50 steps restarts the schedule
             while not stop.is_set() and self.context.ok():
-                deadline = base + (self.k + 1 - k0) * dt
-                now = time.perf_counter()
-                if deadline > now:
-                    time.sleep(deadline - now)
-                w0 = time.perf_counter()
-                late = w0 - deadline
-                self.deadline_lateness.add(max(0.0, late))
-                if late > 50 * dt:       # hopelessly behind (machine stalled): restart the schedule
-                    self.overruns += 1
-                    base, k0 = w0, self.k + 1
+                w0, late = self.pacer.wait()
+                self.deadline_lateness.add(late)
                 # the leaves' states first (hosted PD levels tick inside), then the hosted
                 # levels' reports up and their inputs for the next step, then what only
                 # observers need
@@ -728,6 +722,11 @@ class SimBridge(GraspNode):
             self.collector.stop()
 
     # ---------------------------------------------------------- end and report
+    @property
+    def _overruns(self) -> int:
+        """Real time: how often the stepping thread fell > 50 steps behind and restarted its schedule."""
+        return self.pacer.overruns if self.pacer is not None else 0
+
     def _rates(self) -> tuple[float, float, float]:
         """(wall s since the first step, steps per wall second, real-time factor)."""
         if self._wall_start is None:
@@ -741,7 +740,7 @@ class SimBridge(GraspNode):
         wall, sps, rtf = self._rates()
         parts = [f"mode={self.mode}", f"scenario={self.scenario}", f"sim_time={self.k * self.dt:.6f}s",
                  f"steps={self.k}", f"wall={wall:.3f}s", f"steps_per_s={sps:.1f}", f"real_time_factor={rtf:.3f}",
-                 f"rejected={sum(self.rejected.values())}"]
+                 f"rejected={sum(self.rejected.values())}", f"saturated={sum(self.plant.saturated.values())}"]
         if self.mode == "lockstep":
             parts += [f"lockstep_timeouts={self.lockstep_timeouts}", f"stale_efforts={self.stale_efforts}",
                       f"wait_mean_ms={1e3 * self.wait_stats.mean:.3f}"]
@@ -749,7 +748,7 @@ class SimBridge(GraspNode):
             parts += [f"achieved_rate_hz={self.stats.rate:.1f}",
                       f"lateness_mean_us={1e6 * self.deadline_lateness.mean:.1f}",
                       f"lateness_max_us={1e6 * (self.deadline_lateness.max if self.deadline_lateness.n else 0):.1f}",
-                      f"overruns={self.overruns}"]
+                      f"overruns={self._overruns}"]
         if self.wall is not None and self.wall.released_at is not None:
             parts.append(f"wall_released_at={self.wall.released_at:.6f}s")
         if self.stop_reason is not None:
@@ -776,6 +775,7 @@ class SimBridge(GraspNode):
         self._win_wall, self._win_k = now, k
         _, sps, rtf = self._rates()
         vals = [("mode", self.mode), ("sim_time", f"{k * self.dt:.6f}"), ("steps", str(k)),
+                ("saturated_efforts", str(sum(self.plant.saturated.values()))),
                 ("steps_per_s", f"{win_sps:.6g}"), ("real_time_factor", f"{win_sps * self.dt:.6g}"),
                 ("steps_per_s_total", f"{sps:.6g}"), ("real_time_factor_total", f"{rtf:.6g}")]
         if self.mode == "lockstep":
@@ -788,7 +788,7 @@ class SimBridge(GraspNode):
             dl = self.deadline_lateness
             vals += [("deadline_lateness_mean_us", f"{1e6 * dl.mean:.6g}"),
                      ("deadline_lateness_max_us", f"{1e6 * (dl.max if dl.n else 0.0):.6g}"),
-                     ("overruns", str(self.overruns))]
+                     ("overruns", str(self._overruns))]
             dl.reset()
             gcs = self.collector.passes      # over the whole run
             if gcs.n:
@@ -820,6 +820,17 @@ class SimBridge(GraspNode):
             elif self._win_timeouts == 0 and self._status_level == WARN:
                 self.set_status(OK, "lockstep: stepping")
             self._win_timeouts = 0
+        # efforts beyond the motors' torque limits (clamped by the plant) are WARN for the report
+        # window in which they were commanded
+        sat = sum(self.plant.saturated.values())
+        if sat > self._saturated_reported and self._status_level <= WARN:
+            if not self._status_msg.startswith(SATURATED):
+                self._status_before_saturation = (self._status_level, self._status_msg)
+            self.set_status(WARN, f"{SATURATED}: {sat - self._saturated_reported} joint-steps in this report "
+                                  f"window ({sat} in all)")
+        elif self._status_msg.startswith(SATURATED):
+            self.set_status(*self._status_before_saturation)
+        self._saturated_reported = sat
         super()._publish_diagnostics()
 
     def destroy_node(self):

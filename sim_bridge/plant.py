@@ -117,6 +117,11 @@ class Plant:
         self._vadr: dict[str, np.ndarray] = {}
         self._act: dict[str, np.ndarray | None] = {}
         self._gear: dict[str, np.ndarray] = {}
+        # the motors' torque limits (MJCF ctrllimited/ctrlrange, in ctrl units; ±inf where none):
+        # MuJoCo clamps the control to them, and set_torque counts the commands it clamps
+        self._ctrl_lo: dict[str, np.ndarray] = {}
+        self._ctrl_hi: dict[str, np.ndarray] = {}
+        self.saturated: dict[str, int] = {}
         for g, jnames in groups_map.items():
             jids = [self._id(_JOINT, j, f"group {g!r}") for j in jnames]
             for j, jn in zip(jids, jnames):
@@ -132,9 +137,13 @@ class Plant:
             if all(a >= 0 for a in acts):
                 self._act[g] = np.array(acts, dtype=int)
                 self._gear[g] = m.actuator_gear[acts, 0].copy()
+                limited = m.actuator_ctrllimited[acts].astype(bool)
+                self._ctrl_lo[g] = np.where(limited, m.actuator_ctrlrange[acts, 0], -np.inf)
+                self._ctrl_hi[g] = np.where(limited, m.actuator_ctrlrange[acts, 1], np.inf)
             else:  # no (unique) motor on some joint: apply as a generalised force
                 self._act[g] = None
         self._joint_names = tuple(j for js in groups_map.values() for j in js)
+        self.saturated = {g: 0 for g in groups_map}
 
         self._contacts: list[tuple[str, int, int]] = []
         ctxt = self._custom_text("contacts")
@@ -216,7 +225,10 @@ class Plant:
         return self.data.qpos[self._qadr[group]].copy(), self.data.qvel[self._vadr[group]].copy()
 
     def set_torque(self, group: str, tau) -> None:
-        """Hold joint torques/forces ``tau`` (N m or N) on the group's joints until changed."""
+        """Hold joint torques/forces ``tau`` (N m or N) on the group's joints until changed. A
+        motor with a torque limit (MJCF ``ctrlrange``) applies at most that limit (MuJoCo clamps;
+        :meth:`applied_torque` says what was applied); ``saturated[group]`` counts the joint
+        commands that exceeded it (a torque held over several steps is set, and counted, at each)."""
         self._check_group("set_torque", group)
         n = self._qadr[group].size
         t = np.asarray(tau, dtype=float)
@@ -228,7 +240,9 @@ class Plant:
         if act is None:
             self.data.qfrc_applied[self._vadr[group]] = t
         else:
-            self.data.ctrl[act] = t / self._gear[group]
+            c = t / self._gear[group]
+            self.saturated[group] += int(np.count_nonzero((c < self._ctrl_lo[group]) | (c > self._ctrl_hi[group])))
+            self.data.ctrl[act] = c
 
     def applied_torque(self, group: str) -> np.ndarray:
         """Actuator generalised force on the group's joints during the last step."""

@@ -435,3 +435,22 @@ def test_reset_restores_keyframe_and_clears_inputs():
     p.reset()
     np.testing.assert_array_equal(p.joint_state("left")[0], q_key)
     assert p.time == 0.0 and np.all(p.data.ctrl == 0) and np.all(p.data.xfrc_applied == 0)
+
+
+def test_hand_motor_torque_limits_clamp_and_are_counted():
+    """The finger motors' limit is read from the MJCF text (ElementTree, not the plant): a
+    command beyond it is applied at the limit (MuJoCo's actuator force) and counted; one
+    within it is applied as given and not counted."""
+    import xml.etree.ElementTree as ET
+    motors = {m.get("joint"): m for m in ET.parse(HAND).getroot().iter("motor")}
+    lim = float(motors["left_j1"].get("ctrlrange").split()[1])
+    assert motors["left_j1"].get("ctrllimited") == "true" and lim > 0.14   # the grasp needs 0.14 N m
+    p = Plant(HAND, keyframe="grasp")
+    p.set_torque("left", [5.0 * lim, -0.5 * lim])
+    p.set_torque("right", [0.1, -0.1])
+    p.step()
+    np.testing.assert_allclose(p.applied_torque("left"), [lim, -0.5 * lim], atol=1e-12)
+    np.testing.assert_allclose(p.applied_torque("right"), [0.1, -0.1], atol=1e-12)
+    assert p.saturated == {"left": 1, "right": 0, **{g: 0 for g in p.saturated if g not in ("left", "right")}}
+    p.set_torque("left", [-3.0 * lim, 3.0 * lim])
+    assert p.saturated["left"] == 3

@@ -449,3 +449,37 @@ def test_a_refused_realtime_priority_is_a_configuration_error_naming_it(monkeypa
                                              "-p", "start_delay:=600.0"], use_global_arguments=False)
     finally:
         rclpy.shutdown(context=ctx)
+
+
+def test_efforts_beyond_the_motor_limits_are_clamped_counted_and_warned(nodes, observer):
+    """The limit comes from the MJCF text; joint_states' effort is the torque MuJoCo applied."""
+    lim = float(next(m for m in ET.parse(model_path("planar_hand.xml")).getroot().iter("motor")
+                     if m.get("joint") == LEFT[0]).get("ctrlrange").split()[1])
+    observer.subscribe("/diagnostics", DiagnosticArray)
+    observer.clear("/diagnostics")
+    observer.subscribe("/left/joint_states", JointState)
+    p = nodes("sim_bridge", params={"mode": "realtime", "start_delay": 1.0, "diagnostics_period": 0.25,
+                                    "wait_for_leaves": False})
+    observer.wait_for_messages("/left/joint_states", JointState, n=1, timeout=20, procs=[p])
+    pub = observer.publisher("/left/effort_command", JointState)
+    _wait_matched(observer, pub, "/left/effort_command")
+    cmd = [3.0 * lim, 0.01]
+
+    def clamped():
+        pub.publish(_effort(LEFT, cmd))
+        return list(_decode(observer.messages("/left/joint_states")[-1]).effort) == [lim, 0.01]
+    observer.wait_for(clamped, 10, "the effort to be applied at the limit", [p])
+
+    def warned():
+        st, vals = _bridge_status(observer)
+        return st is not None and int(vals.get("saturated_efforts", "0")) > 0 and "torque limits" in st.message
+    observer.wait_for(warned, 10, "the saturation WARN on /diagnostics", [p])
+    assert _bridge_status(observer)[0].level == b"\x01"
+    pub.publish(_effort(LEFT, [0.0, 0.0]))           # within the limits again: the WARN clears
+
+    def cleared():
+        pub.publish(_effort(LEFT, [0.0, 0.0]))
+        st, _ = _bridge_status(observer)
+        return st is not None and "torque limits" not in st.message
+    observer.wait_for(cleared, 10, "the WARN to clear", [p])
+    assert p.alive() and p.stop() == 0

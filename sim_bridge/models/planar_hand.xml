@@ -108,11 +108,13 @@
   </worldbody>
 
   <actuator>
-    <!-- direct joint torques: gear 1, no ctrl limits -->
-    <motor name="left_j1_motor" joint="left_j1" gear="1"/>
-    <motor name="left_j2_motor" joint="left_j2" gear="1"/>
-    <motor name="right_j1_motor" joint="right_j1" gear="1"/>
-    <motor name="right_j2_motor" joint="right_j2" gear="1"/>
+    <!-- direct joint torques (gear 1), limited to ±1 N m: about 7x the largest torque of the
+         lift-and-rotate grasp (0.14 N m), so a tree that goes wrong (a lost grasp, an unstable
+         loop) cannot fling the box; the bridge counts the clamped commands (/diagnostics) -->
+    <motor name="left_j1_motor" joint="left_j1" gear="1" ctrllimited="true" ctrlrange="-1 1"/>
+    <motor name="left_j2_motor" joint="left_j2" gear="1" ctrllimited="true" ctrlrange="-1 1"/>
+    <motor name="right_j1_motor" joint="right_j1" gear="1" ctrllimited="true" ctrlrange="-1 1"/>
+    <motor name="right_j2_motor" joint="right_j2" gear="1" ctrllimited="true" ctrlrange="-1 1"/>
   </actuator>
 
   <keyframe>
