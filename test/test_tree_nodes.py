@@ -214,9 +214,11 @@ def test_a_realtime_level_warns_of_a_stale_parent_input_and_recovers(nodes, obse
                       "pd_left's subscriptions", [pd])
     q = [0.4, 0.9]
 
-    def expected(t):
-        m = ExpectedState(name=["left_j1", "left_j2"], position=q, velocity=[0.0, 0.0], acceleration=[0.0, 0.0],
-                          force=[0.0, 0.0])
+    v = [0.5, 0.0]                      # the parent's expected velocity in the stale phase (rad/s)
+
+    def expected(t, fresh):
+        m = ExpectedState(name=["left_j1", "left_j2"], position=q, velocity=[0.0, 0.0] if fresh else v,
+                          acceleration=[0.0, 0.0], force=[0.0, 0.0])
         m.header.stamp.sec, m.header.stamp.nanosec = int(t), int(round((t - int(t)) * 1e9))
         return m
 
@@ -239,16 +241,25 @@ def test_a_realtime_level_warns_of_a_stale_parent_input_and_recovers(nodes, obse
             m.header.stamp.sec, m.header.stamp.nanosec = int(t), int(round((t - int(t)) * 1e9))
             js.publish(m)
             if k % 2 == 0:
-                ex.publish(expected(t if fresh else 0.0))
+                ex.publish(expected(t if fresh else 0.0, fresh))
             k += 1
             time.sleep(1e-3)
         return k
 
     t0 = observer.node.get_clock().now().nanoseconds * 1e-9
+    observer.clear("/left/effort_command")
     k = play(2.0, 0, fresh=False)
     stale = levels(t0)
     assert any(lvl == 1 and msg.startswith("stale input") for lvl, msg in stale), stale
     assert not any("holding" in msg for _, msg in stale), stale
+    # the stale expected state (stamped 0, velocity v) is extrapolated only up to the horizon
+    # h = stale_periods / parent_rate = 5 / 500 s, then held with zero velocity: the PD law
+    # F = K_p (x_d − x) + K_v (ẋ_d − ẋ) (x = q, ẋ = 0) gives K_p v h, not K_p v t + K_v v
+    from grasp_control.hand.tree import HandGains
+    h = 5.0 / 500.0
+    late = [list(m.effort) for m in observer.messages("/left/effort_command") if stamp(m) > 0.1]
+    assert len(late) > 100, len(late)
+    np.testing.assert_allclose(late, [[HandGains().pd_Kp * v[0] * h, 0.0]] * len(late), atol=1e-9)
     t1 = observer.node.get_clock().now().nanoseconds * 1e-9
     play(2.0, k, fresh=True)
     after = levels(t1 + 0.6)            # a window or two for the last stale one to go out

@@ -47,8 +47,9 @@ LEVEL_PARAMS = [
           "level whose parent died is the one that holds", range=(0.01, 60.0)),
     Param("state_topic", str, "~/state", "where this level's rd() is published (up the tree)"),
     Param("expected_topic", str, "~/expected", "where this level's wr() arrives from its parent"),
-    Param("stale_periods", float, 5.0, "real time: a report window in which the parent's expected state was "
-          "older than this many parent periods at one of this level's ticks is a WARN ('stale input') on "
+    Param("stale_periods", float, 5.0, "real time: the parent's expected state is extrapolated at most this "
+          "many parent periods past its stamp; older, the level holds the position at that horizon with zero "
+          "velocity and acceleration, and a report window with such a tick is a WARN ('stale input') on "
           "/diagnostics", range=(1.0, 1e6)),
     Param("realtime_priority", int, 0, "realtime, a level in its own process: run its executor thread (where "
           "it ticks) under SCHED_FIFO at this priority, 1-99 — below sim_bridge's, so the 1 kHz loop still comes "
@@ -336,11 +337,27 @@ class LevelNode(GraspNode):
         if self.after_callback is not None:
             self.after_callback()
 
+    def _horizon(self) -> float:
+        """How far (sim s) past its stamp the parent's expected state is extrapolated:
+        stale_periods parent periods (inf at the top of the tree)."""
+        pr = self.p["parent_rate"]
+        return self.p["stale_periods"] / pr if pr > 0 else float("inf")
+
+    def _frozen(self, t: float) -> Expected:
+        """The parent's last expected state held at its extrapolation horizon, stamped t: the
+        position x_e(t_p + horizon) (eq. of :meth:`Expected.at`), zero velocity and acceleration,
+        the last forces — what a level follows once the parent's state is older than the horizon
+        (a quadratic extrapolation over a long delay runs away from the grasp)."""
+        last = self.parent_msg
+        x = last.at(min(t, last.t + self._horizon())).x
+        z = np.zeros(self.root.n)
+        return Expected(t, x, z, z, last.F, last.Fi, None, self.root.names)
+
     def _hold(self) -> None:
         self.holding = True
         last = self.parent_msg
         s = self.root.rd()
-        x = s.x if last is None or last.x is None else last.at(s.t).x
+        x = s.x if last is None or last.x is None else last.at(min(s.t, last.t + self._horizon())).x
         z = np.zeros(self.root.n)
         self.root.wr(Expected(s.t, x, z, z, None if last is None else last.F,
                               None if last is None else last.Fi, None, self.root.names))
@@ -359,6 +376,9 @@ class LevelNode(GraspNode):
         w0 = time.perf_counter()
         if self.holding:
             self._hold_refresh(t)
+        elif (not self.lockstep and self.parent_msg is not None and self.parent_msg.x is not None
+              and t - self.parent_msg.t > self._horizon()):
+            self.root.desired = self._frozen(t)   # stale: hold the extrapolation at its horizon
         try:
             self.root.tick(t)
         except ValueError as exc:
@@ -368,7 +388,7 @@ class LevelNode(GraspNode):
         if not self.lockstep and self.parent_msg is not None:
             age = t - self.parent_msg.t
             self.parent_age.add(age)
-            if self.p["parent_rate"] > 0 and age > self.p["stale_periods"] / self.p["parent_rate"] and not self.holding:
+            if age > self._horizon() and not self.holding:
                 self.stale_ticks += 1
         w1 = time.perf_counter()
         if self.lockstep:   # periodicity in sim time (wall-clock lateness means nothing in lockstep)
@@ -384,7 +404,8 @@ class LevelNode(GraspNode):
             if self.stale_ticks:
                 age = self.parent_age.max if self.parent_age.n else float("nan")
                 self.set_status(WARN, f"stale input: the parent's expected state was up to {1e3 * age:.1f} ms old "
-                                      f"at {self.stale_ticks} ticks (> {self.p['stale_periods']:g} parent periods)")
+                                      f"at {self.stale_ticks} ticks (> {self.p['stale_periods']:g} parent periods: "
+                                      "held at that horizon, not extrapolated further)")
             elif self._status_level == WARN and self._status_msg.startswith("stale input"):
                 self.set_status(OK, "ok")
         super()._publish_diagnostics()
