@@ -219,6 +219,8 @@ class GraspNode(Node):
         self.last_reject_reason: dict[str, str] = {}
         self._status_level = OK
         self._status_msg = "ok"
+        self._log_last: dict[str, float] = {}        # log_throttled: when each kind last went out
+        self._log_held: dict[str, int] = {}          # ... and how many were held back since
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self._diag_timer = self.create_timer(self.p["diagnostics_period"], self._publish_diagnostics,
                                              clock=rclpy.clock.Clock())  # wall clock: also when sim is paused
@@ -251,7 +253,23 @@ class GraspNode(Node):
         (throttled); it shows on /diagnostics as WARN."""
         self.rejected[topic] = self.rejected.get(topic, 0) + 1
         self.last_reject_reason[topic] = reason
-        self.get_logger().warning(f"rejected message on {topic}: {reason}", throttle_duration_sec=1.0)
+        self.log_throttled("warning", "reject:" + topic, f"rejected message on {topic}: {reason}", 1.0)
+
+    def log_throttled(self, severity: str, kind: str, text: str, period: float) -> None:
+        """Log ``text`` at ``severity`` ('info', 'warning', 'error') unless a message of the same
+        ``kind`` went out less than ``period`` wall seconds ago; the next one that goes out says
+        how many were held back. (rclpy's own ``throttle_duration_sec`` inspects the caller's
+        source on every call, logged or not — 1.8 ms measured here — so a level whose every tick
+        fails fell further behind for each failure it reported.)"""
+        now = time.monotonic()
+        last = self._log_last.get(kind)
+        if last is not None and now - last < period:
+            self._log_held[kind] = self._log_held.get(kind, 0) + 1
+            return
+        self._log_last[kind] = now
+        held = self._log_held.pop(kind, 0)
+        getattr(self.get_logger(), severity)(text + (f" (and {held} more like it in the last {now - last:.1f} s)"
+                                                     if held else ""))
 
     def set_status(self, level: int, message: str) -> None:
         self._status_level, self._status_msg = level, message

@@ -174,7 +174,7 @@ class LevelNode(GraspNode):
             try:
                 self.root, self.top = self.build()
             except ValueError as exc:   # e.g. a singular configuration: say why, keep waiting
-                self.get_logger().error(f"cannot build the tree yet: {exc}", throttle_duration_sec=2.0)
+                self.log_throttled("error", "build", f"cannot build the tree yet: {exc}", 2.0)
                 return
             self.get_logger().info("hosting:\n" + self.root.tree())
         if not _on_grid(t, self.p["rate"]):
@@ -242,7 +242,7 @@ class LevelNode(GraspNode):
             s = r.rd()
             M, C, N = r.M(), r.C(), r.N()
         except ValueError as exc:   # e.g. a singular grasp map once the grasp is lost: say so, stay up
-            self.get_logger().error(f"state at t={t:.4f} not computable: {exc}", throttle_duration_sec=1.0)
+            self.log_throttled("error", "state", f"state at t={t:.4f} not computable: {exc}", 1.0)
             self.set_status(ERROR, f"state not computable: {exc}")
             return None
         obs = self.p["observer_rate"]
@@ -382,7 +382,7 @@ class LevelNode(GraspNode):
         try:
             self.root.tick(t)
         except ValueError as exc:
-            self.get_logger().error(f"tick at t={t:.4f} failed: {exc}", throttle_duration_sec=1.0)
+            self.log_throttled("error", "tick", f"tick at t={t:.4f} failed: {exc}", 1.0)
             self.set_status(ERROR, f"tick failed: {exc}")
         self.ticks += 1
         if not self.lockstep and self.parent_msg is not None:
