@@ -60,7 +60,7 @@ from sensor_msgs.msg import JointState
 
 from grasp_control.nodes.common import (BEST_EFFORT_1, OK, RELIABLE_10, WARN, ConfigError, GraspNode, Param,
                                         run_node, set_thread_fifo)
-from grasp_control.nodes.msgs import BadMessage, check_array, check_names, ns_to_s
+from grasp_control.nodes.msgs import BadMessage, check_array, check_names, float_seq, ns_to_s
 from grasp_control.primitives.state import State
 from grasp_control.timing import DeadlinePacer, Histogram, PacedCollector, RunningStats
 from grasp_control_msgs.msg import Contact, ContactArray
@@ -470,7 +470,7 @@ class SimBridge(GraspNode):
             m = JointState()
             _set_stamp(m.header.stamp, ns)
             m.name = self._names[g]
-            m.position, m.velocity, m.effort = q.tolist(), v.tolist(), tau.tolist()
+            m.position, m.velocity, m.effort = float_seq(q), float_seq(v), float_seq(tau)
             pub.publish(m)
 
     def _publish_ground_truth(self, ns: int) -> None:

@@ -5,14 +5,16 @@ coordinate name raises :class:`BadMessage` naming the field, and the node counts
 instead of acting on it (a node never dies of a malformed message)."""
 from __future__ import annotations
 
+from array import array
 from typing import Sequence
 
 import numpy as np
 from grasp_control_msgs.msg import ExpectedState, RobotState
 
+from grasp_control.checks import finite
 from grasp_control.primitives.state import Expected, State
 
-__all__ = ["BadMessage", "check_array", "check_names", "ReceivedState", "expected_from_msg", "expected_to_msg", "state_from_msg",
+__all__ = ["BadMessage", "check_array", "check_names", "float_seq", "ReceivedState", "expected_from_msg", "expected_to_msg", "state_from_msg",
            "state_to_msg", "stamp_to_s", "s_to_stamp"]
 
 
@@ -36,12 +38,15 @@ def s_to_stamp(t: float, stamp) -> None:
 
 
 def check_array(values, n: int | None, field: str, allow_empty: bool = True) -> np.ndarray | None:
-    a = np.asarray(values, dtype=float)
+    """A float64 sequence field (array.array('d') in a received message, or any sequence) as a
+    numpy vector, checked: None if empty and ``allow_empty``; BadMessage naming the field for a
+    wrong length or a NaN/Inf."""
+    a = np.frombuffer(values, dtype=float) if isinstance(values, array) else np.asarray(values, dtype=float)
     if a.size == 0 and allow_empty:
         return None
     if n is not None and a.shape != (n,):
         raise BadMessage(f"field '{field}' has length {a.size}, expected {n}")
-    if not np.all(np.isfinite(a)):
+    if not finite(a):
         raise BadMessage(f"field '{field}' contains NaN or Inf")
     return a
 
@@ -71,8 +76,12 @@ def expected_from_msg(msg: ExpectedState, names: Sequence[str] | None, n_interna
     )
 
 
-def _fill(values) -> list[float]:
-    return [] if values is None else [float(v) for v in np.asarray(values, dtype=float).ravel()]
+def float_seq(values) -> array:
+    """A message's float64 sequence field from a numpy array (row-major) or None (empty): the
+    generated setters take an array.array('d') as it is, a list element by element."""
+    if values is None:
+        return array("d")
+    return array("d", np.ascontiguousarray(values, dtype=float).tobytes())
 
 
 def expected_to_msg(e: Expected, frame_id: str = "") -> ExpectedState:
@@ -80,8 +89,8 @@ def expected_to_msg(e: Expected, frame_id: str = "") -> ExpectedState:
     s_to_stamp(e.t, m.header.stamp)
     m.header.frame_id = frame_id
     m.name = list(e.names)
-    m.position, m.velocity, m.acceleration, m.force = _fill(e.x), _fill(e.xd), _fill(e.xdd), _fill(e.F)
-    m.internal_force, m.internal_velocity = _fill(e.Fi), _fill(e.xdi)
+    m.position, m.velocity, m.acceleration, m.force = float_seq(e.x), float_seq(e.xd), float_seq(e.xdd), float_seq(e.F)
+    m.internal_force, m.internal_velocity = float_seq(e.Fi), float_seq(e.xdi)
     return m
 
 
@@ -114,12 +123,12 @@ def state_to_msg(s: State, M=None, C=None, N=None, frame_id: str = "", internal_
     s_to_stamp(s.t, m.header.stamp)
     m.header.frame_id = frame_id
     m.name = list(s.names)
-    m.position, m.velocity = _fill(s.x), _fill(s.xd)
-    m.acceleration, m.force = _fill(s.xdd), _fill(s.F)
-    m.internal_force_name, m.internal_force = list(internal_force_names) if s.Fi is not None else [], _fill(s.Fi)
+    m.position, m.velocity = float_seq(s.x), float_seq(s.xd)
+    m.acceleration, m.force = float_seq(s.xdd), float_seq(s.F)
+    m.internal_force_name, m.internal_force = list(internal_force_names) if s.Fi is not None else [], float_seq(s.Fi)
     m.internal_velocity_name = list(internal_velocity_names) if s.xdi is not None else []
-    m.internal_velocity = _fill(s.xdi)
+    m.internal_velocity = float_seq(s.xdi)
     if M is not None:
         m.dynamics_dim = int(M.shape[0])
-        m.mass_matrix, m.coriolis_matrix, m.gravity_force = _fill(M), _fill(C), _fill(N)
+        m.mass_matrix, m.coriolis_matrix, m.gravity_force = float_seq(M), float_seq(C), float_seq(N)
     return m

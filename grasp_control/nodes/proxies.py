@@ -23,7 +23,7 @@ import numpy as np
 from grasp_control_msgs.msg import ExpectedState, RobotState
 from sensor_msgs.msg import JointState
 
-from grasp_control.nodes.msgs import (BadMessage, check_array, check_names, expected_to_msg, s_to_stamp,
+from grasp_control.nodes.msgs import (BadMessage, check_array, check_names, expected_to_msg, float_seq, s_to_stamp,
                                       state_from_msg, stamp_to_s)
 from grasp_control.primitives.robot import Robot
 from grasp_control.primitives.state import Expected, State
@@ -231,7 +231,7 @@ class JointLeafProxy(_Leaf):
         # answer the state this command is computed from: the lockstep key
         s_to_stamp(self.latest.t if self.latest is not None else e.t, m.header.stamp)
         m.name = list(self.names)
-        m.effort = [float(v) for v in e.F]
+        m.effort = float_seq(e.F)
         self.last_effort = np.asarray(e.F, dtype=float)
         self._send(m)
 
