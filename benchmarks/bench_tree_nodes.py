@@ -337,6 +337,27 @@ def lockstep_rtf(obs, seconds, logdir, config):
     return (t1[1] - t0[1]) / (t1[0] - t0[0]), t1[1] - t0[1], t1[0] - t0[0], steal
 
 
+HOSTS = {"sim_pd_fingers": ("pd",), "sim_fingers": ("pd", "ff"), "sim_hand": ("pd", "ff", "ct")}
+
+
+def lockstep_bound(config, floor50):
+    """The lockstep real-time factor that the process boundaries alone allow: in lockstep the
+    round trips of a tick are in series (simulator → PD → (ff → ct → ff) → PD → simulator), and
+    each edge between processes costs at least the floor's round trip; per sim second that is
+    Σ (rate of each edge that crosses a process), so RTF ≤ 1 / (Σ rates × floor p50). None
+    when no lockstep edge crosses a process."""
+    import yaml
+    doc = yaml.safe_load((REPO / "params" / CONFIGS[config][0]).read_text())
+    rate = {lvl: doc[node]["ros__parameters"]["rate"] for lvl, node in (("pd", "pd_left"), ("ff", "ff_fingers"),
+                                                                         ("ct", "ct_hand"))}
+    in_sim = {lvl for exe, _ in CONFIGS[config][1] for lvl in HOSTS.get(exe, ())}
+    # edge (child, parent) and the rate of its round trips
+    edges = [("sim", "pd", rate["pd"]), ("pd", "ff", rate["ff"]), ("ff", "ct", rate["ct"])]
+    proc = {lvl: "sim" if lvl in in_sim else lvl for lvl in ("pd", "ff", "ct")} | {"sim": "sim"}
+    crossing = sum(r for a, b, r in edges if proc[a] != proc[b])
+    return 1.0 / (crossing * floor50) if crossing else None
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--seconds", type=float, default=10.0, help="sim seconds per tree run")
@@ -368,8 +389,10 @@ def main():
                 realtime_run(obs, a.seconds, logdir, floor50, floor99, config, prio, lprio)
     for config in (a.configs or LOCKSTEP_CONFIGS) if "lockstep" in a.modes else ():
         rtf, sim, wall, steal = lockstep_rtf(obs, a.seconds, logdir, config)
+        bound = lockstep_bound(config, floor50)
         print(f"[lockstep] real-time factor, {CONFIGS[config][2]}: {rtf:.3f} ({sim:.2f} sim s in {wall:.1f} wall s; "
-              f"hypervisor steal {steal:.2f} s)")
+              f"hypervisor steal {steal:.2f} s); the floor's round trips alone allow "
+              + (f"{bound:.2f}" if bound else "any (no lockstep edge crosses a process)"))
     obs.close()
 
 
