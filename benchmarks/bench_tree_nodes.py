@@ -219,7 +219,9 @@ def realtime_run(obs, seconds, logdir, floor50, floor99, config, priority=None, 
                   f"CPU per step) on time {100 * on:.2f} % of {ticks} ticks; steal {st:.2f} s")
     # priority 0 (unless level_priority says otherwise): ordinary scheduling for every process
     procs = start_tree("realtime", seconds, logdir, config,
-                       bridge_args=() if priority is None else ["-p", f"realtime_priority:={priority}"],
+                       # the executor thread below the stepping thread (0 with it: ordinary scheduling)
+                       bridge_args=() if priority is None else ["-p", f"realtime_priority:={priority}", "-p",
+                                                                f"executor_priority:={max(0, min(45, priority - 1))}"],
                        level_args=() if level_priority is None else ["-p", f"realtime_priority:={level_priority}"])
     ps = {n: psutil.Process(p.pid) for n, p in procs.items()}
     time.sleep(6.0)

@@ -19,7 +19,11 @@
 # - contacts_rate 100 Hz: fewer ground-truth messages for the stepping thread and the observers;
 # - ff_fingers and ct_hand under SCHED_FIFO too (realtime_priority 40 and 30, below the stepping
 #   thread's 50): with three busy programs beside the tree, the ordinary-priority ff/ct were
-#   starved (ct silent > 0.5 s, ff holding) and the grasp was lost in 1 of 3 runs.
+#   starved (ct silent > 0.5 s, ff holding) and the grasp was lost in 1 of 3 runs;
+# - the bridge process's executor thread under SCHED_FIFO 45 (sim_bridge.executor_priority), above
+#   ff/ct: it holds the interpreter lock when it runs, and at ordinary priority ff/ct could preempt
+#   it there while the stepping thread waited for the lock (6 interleaved pairs of runs: left PD
+#   99.70 % vs 99.49 % on time on average, right PD 99.59 % vs 99.37 %).
 # Start it with:  bringup params/hand_fig4_6_realtime.yaml [--duration 10]
 #            or:  ./run_hand.sh --realtime
 bringup:
@@ -29,6 +33,7 @@ sim_bridge:
   ros__parameters:
     scenario: hand
     realtime_priority: 50
+    executor_priority: 45
     mode: realtime
     duration: 10.0
     clock_rate: 100.0

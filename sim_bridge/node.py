@@ -102,6 +102,12 @@ PARAMS = [
           "SCHED_FIFO at this priority, 1-99, and shorten the interpreter's GIL switch interval to 0.1 ms so "
           "the executor thread yields to it quickly (needs root, CAP_SYS_NICE or an rtprio limit; refused with "
           "an error otherwise); 0 = ordinary scheduling", range=(0, 99)),
+    Param("executor_priority", int, 0, "realtime: run this process's executor thread under SCHED_FIFO at this "
+          "priority, 1-99, below realtime_priority and above the other processes' levels (the real-time file: 45, "
+          "between the stepping thread's 50 and ff_fingers' 40). The executor thread is mostly idle, but when it "
+          "runs it holds the interpreter lock; at ordinary priority a real-time level of another process could "
+          "preempt it there, and the stepping thread waited for the lock (measured: ~0.2 points more PD ticks "
+          "on time with 45); 0 = ordinary scheduling", range=(0, 99)),
     Param("wait_for_leaves", bool, True, "realtime: before the clock runs, wait until every leaf's topics are "
           "connected and every leaf answered the state at t_0 (the whole tree is up); false = start after "
           "start_delay whatever is listening (e.g. the bridge alone)"),
@@ -296,6 +302,13 @@ class SimBridge(GraspNode):
             if p["realtime_priority"] > 0:
                 self._set_priority(p["realtime_priority"])
             self.set_status(OK, "starting")
+        # common.run_node puts the executor thread under SCHED_FIFO at this priority
+        self.executor_priority = p["executor_priority"] if self.mode == "realtime" else 0
+        self.executor_priority_param = "executor_priority"
+        if self.executor_priority and self.executor_priority >= p["realtime_priority"]:
+            self._stop.set()
+            raise ConfigError(f"parameter 'executor_priority' = {self.executor_priority} must be below "
+                              f"'realtime_priority' = {p['realtime_priority']} (the stepping thread comes first)")
 
     def _set_priority(self, prio: int) -> None:
         """SCHED_FIFO for the stepping thread (Linux: per thread, by its id); the GIL switch

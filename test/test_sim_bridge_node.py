@@ -419,6 +419,7 @@ def test_help_and_bad_parameters_exit_2_naming_them(nodes):
              "keyframe": ({"keyframe": "nope"}, "nope"),
              "disturbance": ({"disturbance": [0.1, 0.2, 1.0]}, "disturbance"),
              "realtime_priority": ({"mode": "realtime", "realtime_priority": 120}, "120"),
+             "executor_priority": ({"mode": "realtime", "executor_priority": 45}, "below 'realtime_priority' = 0"),
              "wait_for_subscribers": ({"wait_for_subscribers": ["/left/effort_command=two"]}, "=two")}
     procs = {k: nodes("sim_bridge", params=v[0], name=f"sim_bridge_{k}") for k, v in cases.items()}
     for k, proc in procs.items():

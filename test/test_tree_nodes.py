@@ -162,7 +162,8 @@ def test_realtime_tree_tracks_lift_rotate_on_the_wall_clock(nodes, observer):
         observer.subscribe(topic, typ)
         observer.clear(topic)
     procs = start_tree(nodes, PARAMS / "hand_fig4_6_realtime.yaml", procs=COLOCATED,
-                       overrides={"sim_bridge": {"duration": 3.0, "realtime_priority": 0, "start_delay": 3.0},
+                       overrides={"sim_bridge": {"duration": 3.0, "realtime_priority": 0, "executor_priority": 0,
+                                                 "start_delay": 3.0},
                                   "ff_fingers": {"realtime_priority": 0}, "ct_hand": {"realtime_priority": 0}})
     assert procs["sim_bridge"].wait(120) == 0, procs["sim_bridge"].stderr()
     out = procs["sim_bridge"].stdout()
@@ -447,3 +448,21 @@ def test_a_level_under_sched_fifo_or_a_refusal_naming_the_parameter(monkeypatch,
     err = capsys.readouterr().err
     assert "parameter 'realtime_priority' = 40 of pd_left" in err and "sim_bridge's realtime_priority" in err, err
     assert asked == []
+    # the bridge's own executor thread (executor_priority): the stepping thread is granted, the
+    # executor thread refused — the message names executor_priority
+    import sys
+
+    from sim_bridge.node import PARAMS as BRIDGE_PARAMS, SimBridge
+
+    def refuse_spinner(tid, policy, param):
+        asked.append((tid, policy, param.sched_priority))
+        if tid == threading.get_native_id():
+            raise PermissionError(1, "Operation not permitted")
+    monkeypatch.setattr(os, "sched_setscheduler", refuse_spinner)
+    monkeypatch.setattr(sys, "setswitchinterval", lambda _s: None)
+    argv = ["sim_bridge", "--ros-args", "-r", "__node:=sim_bridge_fifo_test", "-p", "mode:=realtime", "-p",
+            "realtime_priority:=50", "-p", "executor_priority:=45", "-p", "start_delay:=600.0"]
+    assert run_node(SimBridge, "sim_bridge", "", BRIDGE_PARAMS, argv) == 2
+    err = capsys.readouterr().err
+    assert "parameter 'executor_priority' = 45" in err and "not permitted" in err, err
+    assert sorted(p for _, _, p in asked) == [45, 50] and (threading.get_native_id(), os.SCHED_FIFO, 45) in asked

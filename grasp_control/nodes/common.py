@@ -311,14 +311,14 @@ def _dynamic(d: ParameterDescriptor) -> ParameterDescriptor:
     return d
 
 
-def set_thread_fifo(native_id: int, prio: int, what: str) -> None:
+def set_thread_fifo(native_id: int, prio: int, what: str, param: str = "realtime_priority") -> None:
     """Run one thread (Linux: per thread, by its ``threading.get_native_id()``) under SCHED_FIFO
-    at ``prio``; ConfigError naming the parameter ``realtime_priority`` where the OS refuses
-    (it needs root, CAP_SYS_NICE or an rtprio limit). ``what`` names the thread for the message."""
+    at ``prio``; ConfigError naming the parameter ``param`` where the OS refuses (it needs root,
+    CAP_SYS_NICE or an rtprio limit). ``what`` names the thread for the message."""
     try:
         os.sched_setscheduler(native_id, os.SCHED_FIFO, os.sched_param(prio))
     except (PermissionError, OSError, AttributeError) as exc:
-        raise ConfigError(f"parameter 'realtime_priority' = {prio}: cannot run {what} under SCHED_FIFO ({exc}); "
+        raise ConfigError(f"parameter '{param}' = {prio}: cannot run {what} under SCHED_FIFO ({exc}); "
                           "it needs root, CAP_SYS_NICE or an rtprio limit (ulimit -r), or set it to 0") from None
 
 
@@ -353,9 +353,13 @@ def run_node(factory: Callable, prog: str, summary: str, params: Sequence[Param]
         ex = LeanExecutor()
         for n in nodes:
             ex.add_node(n)
-        prio = max((getattr(n, "executor_priority", 0) for n in nodes), default=0)
-        if prio > 0:       # the thread that spins, i.e. this one (DDS's threads exist already: unchanged)
-            set_thread_fifo(threading.get_native_id(), prio, f"{prog}'s executor thread")
+        # the thread that spins, i.e. this one (DDS's threads exist already: unchanged), at the
+        # highest priority a node of this process asks for (its parameter named if refused)
+        prio, asker = max(((getattr(n, "executor_priority", 0), n) for n in nodes), key=lambda pn: pn[0],
+                          default=(0, None))
+        if prio > 0:
+            set_thread_fifo(threading.get_native_id(), prio, f"{prog}'s executor thread",
+                            getattr(asker, "executor_priority_param", "realtime_priority"))
             nodes[0].get_logger().info(f"realtime: executor thread under SCHED_FIFO priority {prio}")
         ex.spin()
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
