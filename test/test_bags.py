@@ -272,6 +272,11 @@ def test_bad_input_is_a_clear_error_and_never_overwrites(bag_a, tmp_path):
     (gar / "bag_a_0.mcap").write_bytes(bytes(data))
     r = _run("bag_compare", str(gar), str(bag))
     assert r.returncode == 2 and "bag_a_0.mcap" in r.stderr, r.stdout + r.stderr
+    # --answered-by a topic the bag does not have (its type unknown) / a bad timeout: refused, named
+    r = _run("bag_play", str(bag), "--answered-by", "/no_such_answer")
+    assert r.returncode == 2 and "--answered-by /no_such_answer" in r.stderr, r.stderr
+    r = _run("bag_play", str(bag), "--answered-by", TOPIC, "--answer-timeout", "0")
+    assert r.returncode == 2 and "--answer-timeout" in r.stderr, r.stderr
     # unknown message type: the bag still describes itself (compare works), play refuses
     w = bagfmt.BagWriter(tmp_path / "unknown")
     w.add_topic(bagfmt.TopicInfo("/thing", "no_such_pkg/msg/Thing", [bagfmt.qos_dict()], "RIHS01_" + "0" * 64,

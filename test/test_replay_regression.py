@@ -34,11 +34,13 @@ def test_replaying_recorded_leaf_states_reproduces_the_recorded_efforts(nodes, o
     # no simulator here: the recorder's subscriptions (its only ones on the commands) before any state
     observer.wait_for(lambda: all(observer.node.count_subscribers(t) >= 1 for t in COMMANDS), 60,
                       "bag_record_replay to subscribe to the commands", procs=[rec2, *tree.values()])
-    # rate 0.05: 20 ms of wall time per 1 ms state (at 0.1 the tree once took > 10 ms to answer
-    # the state at 0.504 s, the first ticks of the lift, on a loaded machine, and skipped it)
-    play = nodes("bag_play", str(live), "--topics", *LEAF_STATES, "--rate", "0.05",
+    # in lockstep, as the simulator plays: each recorded state goes out once the tree has answered
+    # the one before (on a bag clock, even at rate 0.1, a loaded machine once took > 10 ms to
+    # answer the state at 0.504 s and the tree skipped it)
+    play = nodes("bag_play", str(live), "--topics", *LEAF_STATES, "--answered-by", *COMMANDS,
                  "--wait-for-subscribers", "60", "--delay", "1.0", name="bag_play")
     assert play.wait(300) == 0, play.stderr()[-2000:]
+    assert "answers timed out for 0 stamps" in play.stdout(), play.stdout()[-2000:]
     import time
     time.sleep(1.0)
     assert rec2.stop() == 0

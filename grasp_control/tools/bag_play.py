@@ -2,7 +2,8 @@
 
     bag_play BAG_DIR [--rate R] [--loop] [--start-offset S] [--topics T ...]
              [--remap FROM:=TO ...] [--clock [HZ]] [--start-paused] [--delay S]
-             [--qos-profile-overrides-path FILE] [--ros-args ...]
+             [--qos-profile-overrides-path FILE] [--answered-by T ... [--answer-timeout S]]
+             [--ros-args ...]
 
 Messages go out in log_time order, each when the bag clock reaches its log_time, where
 bag clock = start + rate x (elapsed steady time, pauses excluded) and start = the bag's first
@@ -17,7 +18,14 @@ best effort, keep_last 1), also while paused (then the time stands still).
 
 Pause / resume: services ``~/pause`` and ``~/resume`` and ``~/toggle_paused``
 (std_srvs/Trigger; the node is ``bag_player``, so ``/bag_player/pause``), and SIGUSR1 toggles.
-``--start-paused`` starts paused. At the end the player prints how many messages it published
+``--start-paused`` starts paused.
+
+``--answered-by T ...`` replays in lockstep instead of on the bag clock: the messages stamped t
+go out, then the player waits until every answer topic T has said a message stamped t or later
+(e.g. the tree's effort commands to the recorded joint states), as the simulator does in
+lockstep; a stamp not answered within ``--answer-timeout`` is counted and reported.
+
+At the end the player prints how many messages it published
 and the lateness of the publish calls behind the bag clock (p50 / p99 / max, wall ms).
 Exit 0 at the end or on SIGINT; 2 on bad input (missing / corrupt bag, unknown message
 type: the message names it); 1 on an unexpected error.
@@ -57,6 +65,14 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--wait-for-subscribers", type=float, default=0.0, metavar="S",
                     help="before playing, wait up to S seconds (wall) until every played topic has a matched "
                          "subscriber (messages published before discovery matched are lost); then play")
+    ap.add_argument("--answered-by", nargs="+", metavar="T",
+                    help="lockstep replay (the bag clock and --rate are not used): after the messages stamped t "
+                         "(header.stamp) go out, wait until each of these topics (their types from the bag) has "
+                         "answered with a message stamped t or later, then play the next stamp — as the "
+                         "simulator's lockstep waits for the tree's efforts")
+    ap.add_argument("--answer-timeout", type=float, default=10.0, metavar="S",
+                    help="--answered-by: wall seconds to wait for one stamp's answers before going on (counted "
+                         "and reported)")
     return ap
 
 
@@ -177,11 +193,18 @@ def main(argv=None) -> int:
                 raise BagError(f"topic {t} in {args.bag}: {exc} (exclude it with --topics)") from None
         qos = {t: qos_for(reader.topics[t].offered_qos_profiles, overrides.get(remap.get(t, t)))
                for t in topics}
+        answers = {}
+        for t in args.answered_by or ():
+            if t not in reader.topics:
+                raise BagError(f"--answered-by {t}: not in the bag {args.bag}, so its type is unknown (it has {topics})")
+            answers[t] = (message_class(reader.topics[t].type), qos_for(reader.topics[t].offered_qos_profiles, None))
+        if not args.answer_timeout > 0:
+            raise BagError(f"--answer-timeout must be > 0, got {args.answer_timeout}")
     except BagError as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
     try:
-        return _play(args, argv, reader, topics, classes, qos, remap)
+        return _play(args, argv, reader, topics, classes, qos, remap, answers)
     except BagError as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
@@ -190,10 +213,48 @@ def main(argv=None) -> int:
         return 1
 
 
-def _play(args, argv, reader, topics, classes, qos, remap) -> int:
+class Answers:
+    """--answered-by: the newest stamp (ns) each answer topic has said, and a wait for a stamp."""
+
+    def __init__(self, topics):
+        self.latest = {t: -1 for t in topics}
+        self.timeouts = 0
+        self._cv = threading.Condition()
+
+    def said(self, topic: str, stamp_ns: int) -> None:
+        with self._cv:
+            if stamp_ns > self.latest[topic]:
+                self.latest[topic] = stamp_ns
+                self._cv.notify_all()
+
+    def wait(self, stamp_ns: int, timeout: float, stop: threading.Event) -> bool:
+        """True once every topic said ``stamp_ns`` or later; False after ``timeout`` s (counted)
+        or when ``stop`` is set."""
+        t_end = time.monotonic() + timeout
+        with self._cv:
+            while min(self.latest.values()) < stamp_ns:
+                left = t_end - time.monotonic()
+                if left <= 0 or stop.is_set():
+                    if not stop.is_set():
+                        self.timeouts += 1
+                        late = [t for t, v in self.latest.items() if v < stamp_ns]
+                        print(f"bag_play: no answer stamped {stamp_ns * 1e-9:.6f} s on {late} after {timeout} s; "
+                              "going on", file=sys.stderr)
+                    return False
+                self._cv.wait(min(left, 0.1))
+        return True
+
+
+def _stamp_ns(msg) -> int:
+    st = msg.header.stamp
+    return st.sec * 1_000_000_000 + st.nanosec
+
+
+def _play(args, argv, reader, topics, classes, qos, remap, answers=None) -> int:
     import rclpy
     from rclpy.executors import ExternalShutdownException
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from rclpy.serialization import deserialize_message
     from std_srvs.srv import Trigger
 
     from grasp_control.nodes.executor import LeanExecutor
@@ -201,11 +262,15 @@ def _play(args, argv, reader, topics, classes, qos, remap) -> int:
     rclpy.init(args=argv)
     node = rclpy.create_node("bag_player")
     pubs = {t: node.create_publisher(classes[t], remap.get(t, t), qos[t]) for t in topics}
+    answered = Answers(answers) if answers else None
+    for t, (cls, q) in (answers or {}).items():
+        node.create_subscription(cls, t, lambda m, t=t: answered.said(t, _stamp_ns(m)), q)
     start = reader.start_time + int(args.start_offset * 1e9)
     clock = BagClock(start, args.rate, args.start_paused)
     stop = threading.Event()
     done = threading.Event()
-    lateness: list[int] = []
+    lateness: list[int] = []       # bag clock mode: each publication behind the bag clock (ns)
+    published = [0]
     error: list[BaseException] = []
 
     def srv(paused):
@@ -237,11 +302,23 @@ def _play(args, argv, reader, topics, classes, qos, remap) -> int:
                 stop.wait(args.delay)
             clock.reset(start)
             while not stop.is_set():
+                pending = None        # --answered-by: the stamp whose answers are awaited
                 for m in reader.messages(topics, start=start):
-                    if not clock.wait_until(m.log_time, stop):
+                    if answered is not None:
+                        stamp = _stamp_ns(deserialize_message(m.data, classes[m.topic]))
+                        if pending is not None and stamp != pending:
+                            answered.wait(pending, args.answer_timeout, stop)
+                        if stop.is_set():
+                            return
+                        pending = stamp
+                    elif not clock.wait_until(m.log_time, stop):
                         return
                     pubs[m.topic].publish(m.data)
-                    lateness.append(int((clock.now() - m.log_time) / args.rate))
+                    published[0] += 1
+                    if answered is None:
+                        lateness.append(int((clock.now() - m.log_time) / args.rate))
+                if pending is not None:
+                    answered.wait(pending, args.answer_timeout, stop)
                 if not args.loop:
                     break
                 clock.reset(start)
@@ -297,9 +374,10 @@ def _play(args, argv, reader, topics, classes, qos, remap) -> int:
         raise error[0]
     lat = sorted(lateness)
     q = (lambda f: lat[min(len(lat) - 1, int(f * len(lat)))] * 1e-6 if lat else float("nan"))
-    print(f"played {len(lat)} messages from {args.bag} in {time.monotonic() - t0:.2f} s; "
-          f"lateness behind the bag clock p50 {q(0.5):.3f} ms, p99 {q(0.99):.3f} ms, "
-          f"max {(lat[-1] * 1e-6 if lat else float('nan')):.3f} ms")
+    print(f"played {published[0]} messages from {args.bag} in {time.monotonic() - t0:.2f} s; "
+          + (f"lockstep, answers timed out for {answered.timeouts} stamps" if answered is not None else
+             f"lateness behind the bag clock p50 {q(0.5):.3f} ms, p99 {q(0.99):.3f} ms, "
+             f"max {(lat[-1] * 1e-6 if lat else float('nan')):.3f} ms"))
     sys.stdout.flush()
     return 0
 
