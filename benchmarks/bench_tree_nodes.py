@@ -40,6 +40,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "test"))
 os.environ.setdefault("GRASP_TEST_DOMAIN_ID", str(60 + os.getpid() % 30))
 import ros_harness as H  # noqa: E402
+from grasp_control.timing import steal_seconds  # noqa: E402
 
 PING = textwrap.dedent("""
     import sys, rclpy
@@ -118,12 +119,12 @@ def pacing_floor(seconds, work, prio, c_exe=None):
     that does nothing but burn ``work`` seconds of CPU per step, alone, for ``seconds``: in Python
     (timing.DeadlinePacer) or, with ``c_exe``, the C loop of benchmarks/c/pacing_floor.c.
     Returns (on-time fraction, ticks, steal seconds during it)."""
-    steal0 = _steal_s()
+    steal0 = steal_seconds()
     cmd = [str(c_exe)] if c_exe else [sys.executable, "-c", PACING]
     out = subprocess.run([*cmd, str(seconds), str(work), str(prio)], capture_output=True,
                          text=True, check=True).stdout.split()
     ticks, missed = int(out[0]), int(out[1])
-    return 1.0 - missed / max(ticks, 1), ticks, _steal_s() - steal0
+    return 1.0 - missed / max(ticks, 1), ticks, steal_seconds() - steal0
 
 
 SEPARATE = [("pd_finger", "pd_left"), ("pd_finger", "pd_right"), ("ff_fingers", "ff_fingers"),
@@ -237,7 +238,7 @@ def realtime_run(obs, seconds, logdir, floor50, floor99, config, priority=None, 
         return out
     t_cpu, cpu0 = time.time(), cpu_s()
     t_warm = t_cpu                        # /diagnostics stamps are wall time; skip the start-up windows
-    steal0 = _steal_s()
+    steal0 = steal_seconds()
     # CPU per process: sampled while the bridge runs (it exits at the end of the duration)
     t_last, cpu_last = t_cpu, cpu0
     t_end = time.monotonic() + seconds + 90
@@ -247,7 +248,7 @@ def realtime_run(obs, seconds, logdir, floor50, floor99, config, priority=None, 
             t_last, cpu_last = time.time(), c
         time.sleep(0.25)
     procs["sim_bridge"].wait(30)
-    steal = _steal_s() - steal0
+    steal = steal_seconds() - steal0
     dt_cpu = max(t_last - t_cpu, 1e-9)
     cpu = {n: 100.0 * (cpu_last[n] - cpu0[n]) / dt_cpu for n in cpu0}
     tot, last = _loops(obs.messages("/diagnostics"), t_warm)
@@ -299,17 +300,6 @@ def realtime_run(obs, seconds, logdir, floor50, floor99, config, priority=None, 
         obs.node.destroy_subscription(sub)
 
 
-def _steal_s() -> float:
-    """Seconds of CPU stolen from this (virtual) machine so far, summed over its CPUs (nan where
-    /proc/stat has no steal column): late real-time ticks follow it on this VM."""
-    try:
-        with open("/proc/stat") as f:
-            fields = f.readline().split()
-        return int(fields[8]) / os.sysconf("SC_CLK_TCK")
-    except (OSError, IndexError, ValueError):
-        return float("nan")
-
-
 def _tracking(obs) -> dict:
     from grasp_control.tools.bringup import tracking_errors
 
@@ -324,7 +314,7 @@ def _tracking(obs) -> dict:
 def lockstep_rtf(obs, seconds, logdir, config):
     obs.clear("/sim/object_pose")
     procs = start_tree("lockstep", seconds, logdir, config)
-    steal0 = _steal_s()
+    steal0 = steal_seconds()
     t0 = None
     while procs["sim_bridge"].alive():
         ms = obs.messages("/sim/object_pose")
@@ -333,7 +323,7 @@ def lockstep_rtf(obs, seconds, logdir, config):
         time.sleep(0.05)
     ms = obs.messages("/sim/object_pose")
     t1 = (time.perf_counter(), ms[-1].header.stamp.sec + 1e-9 * ms[-1].header.stamp.nanosec)
-    steal = _steal_s() - steal0
+    steal = steal_seconds() - steal0
     for p in procs.values():
         p.stop()
     return (t1[1] - t0[1]) / (t1[0] - t0[0]), t1[1] - t0[1], t1[0] - t0[0], steal

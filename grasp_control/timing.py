@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import gc
 import math
+import os
 import time
 from dataclasses import dataclass, field
 
@@ -210,3 +211,15 @@ class DeadlinePacer:
             self.overruns += 1
             self._base, self._n = woke, 0
         return woke, max(0.0, late)
+
+
+def steal_seconds() -> float:
+    """CPU seconds the hypervisor has taken from this (virtual) machine since boot, summed over
+    its CPUs (/proc/stat's steal column; nan where there is none): on a VM, late real-time ticks
+    follow it."""
+    try:
+        with open("/proc/stat") as f:
+            fields = f.readline().split()
+        return int(fields[8]) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return float("nan")

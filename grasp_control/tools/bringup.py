@@ -33,6 +33,8 @@ from pathlib import Path
 
 import yaml
 
+from grasp_control.timing import steal_seconds
+
 __all__ = ["main", "load_processes"]
 
 #: sim time (s) after which friction-cone margins count in the summary
@@ -123,6 +125,8 @@ class Summary:
         self.poses, self.desired, self.margins, self.estimates = deque(), deque(), [], deque()
         self.diag = {}
         self.rate_windows: dict[str, dict[str, list[float]]] = {}
+        self.tick_counts: dict[str, dict[str, list[float]]] = {}   # node -> loop -> [ticks, missed deadlines]
+        self.steal0 = steal_seconds()
         n = self.node
         n.create_subscription(PoseStamped, "/sim/object_pose", self._pose, be)
         n.create_subscription(ExpectedState, "/hand/desired", self._des, be)
@@ -183,6 +187,11 @@ class Summary:
             for k, v in kv.items():      # achieved rates of the windows in which the level ticked
                 if k.endswith("achieved_rate_hz") and float(v) > 0:
                     self.rate_windows.setdefault(s.name, {}).setdefault(k.split(".")[0], []).append(float(v))
+                elif k.endswith(".ticks") and float(v) > 0:      # and the deadlines they missed
+                    loop = k[:-len(".ticks")]
+                    c = self.tick_counts.setdefault(s.name, {}).setdefault(loop, [0.0, 0.0])
+                    c[0] += float(v)
+                    c[1] += float(kv.get(loop + ".missed_deadlines", "0"))
 
     def report(self) -> dict:
         out = {}
@@ -201,6 +210,11 @@ class Summary:
             if "real_time_factor" in kv:
                 out["real_time_factor"] = float(kv["real_time_factor"])
         out["achieved_rate_hz"] = rates
+        realtime = any(kv.get("mode") == "realtime" for kv in self.diag.values())
+        if realtime:     # in lockstep the levels' periods are sim time: every tick is "on time"
+            out["on_time_fraction"] = {name: {loop: 1.0 - m / t for loop, (t, m) in r.items()}
+                                       for name, r in self.tick_counts.items()}
+            out["steal_s"] = steal_seconds() - self.steal0
         out["levels_status"] = {n: kv["_message"] for n, kv in self.diag.items()}
         return out
 
@@ -292,8 +306,13 @@ def _format(rep: dict) -> str:
         L.append(f"  smallest friction-cone margin (t > {MARGIN_AFTER} s): {rep['min_cone_margin_N']:.3f} N")
     if "real_time_factor" in rep:
         L.append(f"  real-time factor: {rep['real_time_factor']:.2f}")
+    on_time = rep.get("on_time_fraction", {})
     for n, r in sorted(rep.get("achieved_rate_hz", {}).items()):
-        L.append(f"  {n}: " + ", ".join(f"{k} {v:.1f} Hz" for k, v in r.items()) + " (median over the reports)")
+        L.append(f"  {n}: " + ", ".join(f"{k} {v:.1f} Hz" for k, v in r.items()) + " (median over the reports)"
+                 + "".join(f", {k} on time {100 * f:.2f} %" for k, f in on_time.get(n, {}).items()))
+    if on_time:
+        L.append("  (on time: period ≤ 1.5 T, over the whole run; real time depends on the machine: the "
+                 f"hypervisor took {rep['steal_s']:.2f} s of this VM's CPU during the run)")
     for n, msg in sorted(rep.get("levels_status", {}).items()):
         L.append(f"  status {n}: {msg}")
     L.append(f"  wall time {rep['wall_time_s']:.1f} s, {rep['exit']}")
