@@ -161,21 +161,16 @@ def start_tree(mode, duration, logdir, config="separate", bridge_args=(), level_
 def _loops(msgs, t_from):
     """Per (node, loop): ticks and missed deadlines summed over the /diagnostics windows after
     the warm-up, and the last report's figures."""
-    tot, last = {}, {}
+    from grasp_control.tools.bringup import add_tick_counts
+    counts, last = {}, {}
     for m in msgs:
         t = m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
         for st in m.status:
             kv = {x.key: x.value for x in st.values}
             last[st.name] = kv
-            if t < t_from:
-                continue
-            for k in kv:
-                if k.endswith(".ticks"):
-                    base = k[:-len(".ticks")]
-                    a = tot.setdefault((st.name, base), [0.0, 0.0])
-                    a[0] += float(kv[k])
-                    a[1] += float(kv.get(base + ".missed_deadlines", "nan"))
-    return tot, last
+            if t >= t_from:
+                add_tick_counts(counts.setdefault(st.name, {}), kv)
+    return {(name, loop): c for name, r in counts.items() for loop, c in r.items()}, last
 
 
 def realtime_run(obs, seconds, logdir, floor50, floor99, config, priority=None, level_priority=None):

@@ -282,6 +282,13 @@ class SimBridge(GraspNode):
         self.collector = PacedCollector(GC_PERIOD)     # realtime: the stepping thread collects
         self._created = time.perf_counter()
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        # common.run_node puts the executor thread under SCHED_FIFO at this priority (checked
+        # before the stepping thread exists)
+        self.executor_priority = 0 if lockstep else p["executor_priority"]
+        self.executor_priority_param = "executor_priority"
+        if self.executor_priority and self.executor_priority >= p["realtime_priority"]:
+            raise ConfigError(f"parameter 'executor_priority' = {self.executor_priority} must be below "
+                              f"'realtime_priority' = {p['realtime_priority']} (the stepping thread comes first)")
 
         if lockstep:
             self._waiting = False        # a state t_k is out and its efforts are awaited
@@ -302,13 +309,6 @@ class SimBridge(GraspNode):
             if p["realtime_priority"] > 0:
                 self._set_priority(p["realtime_priority"])
             self.set_status(OK, "starting")
-        # common.run_node puts the executor thread under SCHED_FIFO at this priority
-        self.executor_priority = p["executor_priority"] if self.mode == "realtime" else 0
-        self.executor_priority_param = "executor_priority"
-        if self.executor_priority and self.executor_priority >= p["realtime_priority"]:
-            self._stop.set()
-            raise ConfigError(f"parameter 'executor_priority' = {self.executor_priority} must be below "
-                              f"'realtime_priority' = {p['realtime_priority']} (the stepping thread comes first)")
 
     def _set_priority(self, prio: int) -> None:
         """SCHED_FIFO for the stepping thread (Linux: per thread, by its id); the GIL switch

@@ -121,7 +121,6 @@ class Plant:
         # MuJoCo clamps the control to them, and set_torque counts the commands it clamps
         self._ctrl_lo: dict[str, np.ndarray] = {}
         self._ctrl_hi: dict[str, np.ndarray] = {}
-        self.saturated: dict[str, int] = {}
         for g, jnames in groups_map.items():
             jids = [self._id(_JOINT, j, f"group {g!r}") for j in jnames]
             for j, jn in zip(jids, jnames):
@@ -143,7 +142,7 @@ class Plant:
             else:  # no (unique) motor on some joint: apply as a generalised force
                 self._act[g] = None
         self._joint_names = tuple(j for js in groups_map.values() for j in js)
-        self.saturated = {g: 0 for g in groups_map}
+        self.saturated: dict[str, int] = {g: 0 for g in groups_map}
 
         self._contacts: list[tuple[str, int, int]] = []
         ctxt = self._custom_text("contacts")

@@ -343,24 +343,22 @@ class LevelNode(GraspNode):
         pr = self.p["parent_rate"]
         return self.p["stale_periods"] / pr if pr > 0 else float("inf")
 
-    def _frozen(self, t: float) -> Expected:
+    def _frozen(self, t: float, x_now=None) -> Expected:
         """The parent's last expected state held at its extrapolation horizon, stamped t: the
-        position x_e(t_p + horizon) (eq. of :meth:`Expected.at`), zero velocity and acceleration,
-        the last forces — what a level follows once the parent's state is older than the horizon
-        (a quadratic extrapolation over a long delay runs away from the grasp)."""
+        position x_e(min(t, t_p + horizon)) (:meth:`Expected.at`; ``x_now`` when the parent gave
+        none), zero velocity and acceleration, the last forces — what a level follows once the
+        parent's state is older than the horizon (a quadratic extrapolation over a long delay runs
+        away from the grasp), and what it holds when the parent went silent."""
         last = self.parent_msg
-        x = last.at(min(t, last.t + self._horizon())).x
+        x = x_now if last is None or last.x is None else last.at(min(t, last.t + self._horizon())).x
         z = np.zeros(self.root.n)
-        return Expected(t, x, z, z, last.F, last.Fi, None, self.root.names)
+        return Expected(t, x, z, z, None if last is None else last.F, None if last is None else last.Fi, None,
+                        self.root.names)
 
     def _hold(self) -> None:
         self.holding = True
-        last = self.parent_msg
         s = self.root.rd()
-        x = s.x if last is None or last.x is None else last.at(min(s.t, last.t + self._horizon())).x
-        z = np.zeros(self.root.n)
-        self.root.wr(Expected(s.t, x, z, z, None if last is None else last.F,
-                              None if last is None else last.Fi, None, self.root.names))
+        self.root.wr(self._frozen(s.t, s.x))
         msg = "holding: parent silent for more than %.2f s" % self.p["parent_timeout"]
         self.set_status(ERROR, msg)
         self.get_logger().error(msg)

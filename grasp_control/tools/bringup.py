@@ -93,6 +93,18 @@ class Proc:
         self._out.close()
 
 
+def add_tick_counts(counts: dict, kv: dict) -> None:
+    """Add one /diagnostics report of a node (``kv``: key -> value) to ``counts``: loop -> [ticks,
+    missed deadlines] summed over the reports (GraspNode publishes ``<loop>.ticks`` and
+    ``<loop>.missed_deadlines`` per report window)."""
+    for k, v in kv.items():
+        if k.endswith(".ticks"):
+            loop = k[:-len(".ticks")]
+            c = counts.setdefault(loop, [0.0, 0.0])
+            c[0] += float(v)
+            c[1] += float(kv.get(loop + ".missed_deadlines", "0"))
+
+
 def tracking_errors(poses, ref) -> dict:
     """Box tracking error: ``poses`` and ``ref`` are sequences of (t, x, y, theta); the reference
     is interpolated linearly in time at the ground-truth stamps it covers. Returns the max and
@@ -187,11 +199,7 @@ class Summary:
             for k, v in kv.items():      # achieved rates of the windows in which the level ticked
                 if k.endswith("achieved_rate_hz") and float(v) > 0:
                     self.rate_windows.setdefault(s.name, {}).setdefault(k.split(".")[0], []).append(float(v))
-                elif k.endswith(".ticks") and float(v) > 0:      # and the deadlines they missed
-                    loop = k[:-len(".ticks")]
-                    c = self.tick_counts.setdefault(s.name, {}).setdefault(loop, [0.0, 0.0])
-                    c[0] += float(v)
-                    c[1] += float(kv.get(loop + ".missed_deadlines", "0"))
+            add_tick_counts(self.tick_counts.setdefault(s.name, {}), kv)   # and the deadlines they missed
 
     def report(self) -> dict:
         out = {}
@@ -212,7 +220,7 @@ class Summary:
         out["achieved_rate_hz"] = rates
         realtime = any(kv.get("mode") == "realtime" for kv in self.diag.values())
         if realtime:     # in lockstep the levels' periods are sim time: every tick is "on time"
-            out["on_time_fraction"] = {name: {loop: 1.0 - m / t for loop, (t, m) in r.items()}
+            out["on_time_fraction"] = {name: {loop: 1.0 - m / t for loop, (t, m) in r.items() if t > 0}
                                        for name, r in self.tick_counts.items()}
             out["steal_s"] = steal_seconds() - self.steal0
         out["levels_status"] = {n: kv["_message"] for n, kv in self.diag.items()}
