@@ -277,7 +277,7 @@ class SimBridge(GraspNode):
         self.wait_stats = RunningStats()
         self.deadline_lateness = RunningStats()
         self._saturated_reported = 0
-        self._status_before_saturation = (OK, "ok")
+        self._last_timeout = ""     # the last lockstep timeout of the report window, for /diagnostics
         self.pacer: DeadlinePacer | None = None     # real time: the stepping thread's schedule
         self.collector = PacedCollector(GC_PERIOD)     # realtime: the stepping thread collects
         self._created = time.perf_counter()
@@ -660,8 +660,8 @@ class SimBridge(GraspNode):
             missing = [g for g in self.groups if g not in self._reply]
             self.lockstep_timeouts += 1
             self._win_timeouts += 1
-            self.set_status(WARN, f"lockstep timeout at t = {self._key * 1e-9:.6f} s: no effort from "
-                                  f"{missing} within {self.p['lockstep_timeout']} s; stepped with the previous efforts")
+            self._last_timeout = (f"at t = {self._key * 1e-9:.6f} s no effort from {missing} within "
+                                  f"{self.p['lockstep_timeout']} s; stepped with the previous efforts")
         for g, tau in self._reply.items():
             self._tau[g] = tau
         self._reply = {}
@@ -825,24 +825,23 @@ class SimBridge(GraspNode):
         return vals
 
     def _publish_diagnostics(self) -> None:
-        # a lockstep timeout stays WARN for the report window in which it happened
+        # a lockstep timeout is WARN for the report window in which it happened
         if self.mode == "lockstep" and self._started and not self._done:
             never = [g for g in self.groups if g not in self._answered]
             if never:
                 self.set_status(WARN, f"lockstep: waiting for the first efforts of {never}")
-            elif self._win_timeouts == 0 and self._status_level == WARN:
+            elif self._status_msg.startswith("lockstep: waiting"):
                 self.set_status(OK, "lockstep: stepping")
+            if self._win_timeouts:
+                self.flag(WARN, f"{self._win_timeouts} lockstep timeouts in this report window, the last: "
+                                f"{self._last_timeout}")
             self._win_timeouts = 0
         # efforts beyond the motors' torque limits (clamped by the plant) are WARN for the report
         # window in which they were commanded
         sat = sum(self.plant.saturated.values())
-        if sat > self._saturated_reported and self._status_level <= WARN:
-            if not self._status_msg.startswith(SATURATED):
-                self._status_before_saturation = (self._status_level, self._status_msg)
-            self.set_status(WARN, f"{SATURATED}: {sat - self._saturated_reported} joint-steps in this report "
-                                  f"window ({sat} in all)")
-        elif self._status_msg.startswith(SATURATED):
-            self.set_status(*self._status_before_saturation)
+        if sat > self._saturated_reported:
+            self.flag(WARN, f"{SATURATED}: {sat - self._saturated_reported} joint-steps in this report "
+                            f"window ({sat} in all)")
         self._saturated_reported = sat
         super()._publish_diagnostics()
 

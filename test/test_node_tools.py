@@ -68,3 +68,16 @@ def test_bringup_summary_sums_ticks_and_missed_deadlines_over_the_reports_in_rea
     Summary._diag(s, SimpleNamespace(status=[status("/pd_left", tick__ticks=1000, tick__missed_deadlines=0),
                                              status("/sim_bridge", mode="lockstep")]))
     assert "on_time_fraction" not in Summary.report(s)
+
+
+def test_a_window_flag_adds_to_the_condition_and_is_gone_the_window_after():
+    """/diagnostics: a condition set with set_status stays; what flag() reports is named in that
+    window only, beside the condition (a 'parent back' under a 'missed deadlines' of the same
+    window was lost before: the tree test's restart then saw no 'parent back')."""
+    from grasp_control.nodes.common import ERROR, OK, WARN, status_of
+    assert status_of(OK, "parent back: tracking", []) == (OK, "parent back: tracking")
+    assert status_of(OK, "parent back: tracking", [(WARN, "tick: 3 missed deadlines")]) == \
+        (WARN, "parent back: tracking; tick: 3 missed deadlines")
+    assert status_of(OK, "ok", [(WARN, "stale input"), (WARN, "rejected")]) == (WARN, "stale input; rejected")
+    assert status_of(ERROR, "holding", [(WARN, "stale input")]) == (ERROR, "holding; stale input")
+    assert status_of(OK, "ok", []) == (OK, "ok")

@@ -344,8 +344,8 @@ def test_bad_effort_commands_are_rejected_counted_and_survived(nodes, observer):
         return st is not None and vals.get("rejected[/left/effort_command]") == str(len(bad))
     observer.wait_for(counted, 10, "the rejections on /diagnostics", [p])
     st, vals = _bridge_status(observer)
-    assert st.level == b"\x01"          # WARN (the message may name missed deadlines first on a loaded machine)
-    assert "/left/effort_command (4)" in st.message or "missed deadlines" in st.message
+    assert st.level == b"\x01"          # WARN, naming the rejects (beside any missed deadlines of the window)
+    assert "/left/effort_command (4)" in st.message, st.message
     assert "order" in vals["last_reject_reason[/left/effort_command]"]
     # still running, still stepping, the good torque is still applied
     observer.clear("/left/joint_states")

@@ -332,15 +332,21 @@ def test_killing_the_hand_node_leaves_the_fingers_holding_and_restart_resumes(no
     n_before = len(observer.messages("/left/effort_command"))
     procs["ct_hand2"] = start_tree(nodes, PARAMS / "hand_fig4_6.yaml", procs=[("ct_hand", "ct_hand")],
                                    overrides={"ct_hand": {"trajectory": "hold"}})["ct_hand"]
-    t_restart = stamp(observer.messages("/sim/object_pose")[-1])
-    wait_sim_time(observer, t_restart + 1.5, {k: v for k, v in procs.items() if k != "ct_hand"}, timeout=180)
+    live = {k: v for k, v in procs.items() if k != "ct_hand"}
+    # the new process takes seconds to start on a loaded machine: wait for its report, not a fixed time
+    observer.wait_for(lambda: any(s.name == "/ff_fingers" and "parent back" in s.message
+                                  for m in observer.messages("/diagnostics") for s in m.status),
+                      120, "ff_fingers to report its parent back on /diagnostics", live.values())
+    t_back = stamp(observer.messages("/sim/object_pose")[-1])
+    wait_sim_time(observer, t_back + 1.0, live, timeout=180)
     E = np.array([m.effort for m in observer.messages("/left/effort_command")[n_before - 1:]])
     step = np.abs(np.diff(E, axis=0)).max()
     print(f"largest effort step over the restart: {step:.4f} N·m")
     assert step < 0.02, f"effort step {step:.4f} N·m on restart"
-    ok = [s for m in observer.messages("/diagnostics") for s in m.status
-          if s.name == "/ff_fingers" and "parent back" in s.message]
-    assert ok, "ff_fingers did not report resuming"
+    last = [s for m in observer.messages("/diagnostics") for s in m.status if s.name == "/ff_fingers"][-1]
+    assert "holding" not in last.message and last.level != bytes([2]), last.message
+    P = np.array([p for p in poses(observer) if p[0] >= t_kill])
+    assert np.hypot(P[:, 1] - P[0, 1], P[:, 2] - P[0, 2]).max() < 2e-3, "the box moved over the restart"
 
 
 BAD = {

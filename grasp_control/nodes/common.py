@@ -219,6 +219,7 @@ class GraspNode(Node):
         self.last_reject_reason: dict[str, str] = {}
         self._status_level = OK
         self._status_msg = "ok"
+        self._flags: list[tuple[int, str]] = []      # flag(): this report window's events
         self._log_last: dict[str, float] = {}        # log_throttled: when each kind last went out
         self._log_held: dict[str, int] = {}          # ... and how many were held back since
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
@@ -272,30 +273,39 @@ class GraspNode(Node):
                                                      if held else ""))
 
     def set_status(self, level: int, message: str) -> None:
+        """The node's condition (holding, stepping, tracking ...): it stays until set again."""
         self._status_level, self._status_msg = level, message
+
+    def flag(self, level: int, text: str) -> None:
+        """Something that happened in this report window only (a stale input, clamped efforts, a
+        lockstep timeout): the next /diagnostics report is at least ``level`` and its message
+        adds ``text`` to the condition's, so neither hides the other (a 'parent back' would be
+        lost under a 'missed deadlines' of the same window); the report after it no longer
+        names it unless it is flagged again."""
+        self._flags.append((level, text))
 
     def extra_diagnostics(self) -> list[tuple[str, str]]:
         return []
 
     def _publish_diagnostics(self) -> None:
-        level, message = self._status_level, self._status_msg
         values = []
         for name, st in self.loops.items():
             for k, v in st.summary().items():
                 values.append(KeyValue(key=f"{name}.{k}", value=f"{v:.6g}"))
-            if st.missed and level < WARN:
-                level, message = WARN, f"{name}: {st.missed} missed deadlines"
+            if st.missed:
+                self.flag(WARN, f"{name}: {st.missed} missed deadlines")
             st.reset_window()
         for topic, n in self.rejected.items():
             values.append(KeyValue(key=f"rejected[{topic}]", value=str(n)))
             values.append(KeyValue(key=f"last_reject_reason[{topic}]", value=self.last_reject_reason[topic]))
-        if self.rejected and level < WARN:
-            level, message = WARN, "rejected malformed input: " + ", ".join(
-                f"{t} ({n})" for t, n in self.rejected.items())
+        if self.rejected:
+            self.flag(WARN, "rejected malformed input: " + ", ".join(f"{t} ({n})" for t, n in self.rejected.items()))
         if self._unknown:
             values.append(KeyValue(key="unknown_parameters", value=",".join(self._unknown)))
         for k, v in self.extra_diagnostics():
             values.append(KeyValue(key=k, value=v))
+        level, message = status_of(self._status_level, self._status_msg, self._flags)
+        self._flags = []
         st = DiagnosticStatus(level=bytes([level]),
                               name=self.get_fully_qualified_name(), message=message,
                               hardware_id="grasp_control", values=values)
@@ -303,6 +313,13 @@ class GraspNode(Node):
         arr.header.stamp = self.get_clock().now().to_msg()
         arr.status = [st]
         self._diag_pub.publish(arr)
+
+
+def status_of(level: int, message: str, flags: Sequence[tuple[int, str]]) -> tuple[int, str]:
+    """A report's level and message: the condition's and its window's flags (:meth:`GraspNode.flag`),
+    the worst level, the texts joined with '; ' (an 'ok' condition is left out when flags speak)."""
+    texts = ([] if flags and message == "ok" else [message]) + [t for _, t in flags]
+    return max([level] + [lv for lv, _ in flags]), "; ".join(texts)
 
 
 def _dynamic(d: ParameterDescriptor) -> ParameterDescriptor:

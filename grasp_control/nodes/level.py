@@ -398,14 +398,11 @@ class LevelNode(GraspNode):
     def _publish_diagnostics(self) -> None:
         # a stale input is WARN for the report window in which it happened (holding, an ERROR,
         # is reported by the watchdog and stays until the parent is back)
-        if not self.lockstep and not self.holding:
-            if self.stale_ticks:
-                age = self.parent_age.max if self.parent_age.n else float("nan")
-                self.set_status(WARN, f"stale input: the parent's expected state was up to {1e3 * age:.1f} ms old "
-                                      f"at {self.stale_ticks} ticks (> {self.p['stale_periods']:g} parent periods: "
-                                      "held at that horizon, not extrapolated further)")
-            elif self._status_level == WARN and self._status_msg.startswith("stale input"):
-                self.set_status(OK, "ok")
+        if not self.lockstep and not self.holding and self.stale_ticks:
+            age = self.parent_age.max if self.parent_age.n else float("nan")
+            self.flag(WARN, f"stale input: the parent's expected state was up to {1e3 * age:.1f} ms old "
+                            f"at {self.stale_ticks} ticks (> {self.p['stale_periods']:g} parent periods: "
+                            "held at that horizon, not extrapolated further)")
         super()._publish_diagnostics()
 
     def extra_diagnostics(self):
