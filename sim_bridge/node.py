@@ -70,7 +70,6 @@ from sim_bridge.plant import Plant, WallRelease
 __all__ = ["SimBridge", "PARAMS", "SCENARIOS", "main"]
 
 # scenario -> (bundled model, default keyframe)
-SATURATED = "efforts clamped at the motors' torque limits"
 SCENARIOS = {"hand": ("planar_hand.xml", "grasp"), "scara": ("scara_wall.xml", "home")}
 
 PARAMS = [
@@ -830,7 +829,7 @@ class SimBridge(GraspNode):
             never = [g for g in self.groups if g not in self._answered]
             if never:
                 self.set_status(WARN, f"lockstep: waiting for the first efforts of {never}")
-            elif self._status_msg.startswith("lockstep: waiting"):
+            else:       # (a run that ends early is done before its next report)
                 self.set_status(OK, "lockstep: stepping")
             if self._win_timeouts:
                 self.flag(WARN, f"{self._win_timeouts} lockstep timeouts in this report window, the last: "
@@ -840,7 +839,7 @@ class SimBridge(GraspNode):
         # window in which they were commanded
         sat = sum(self.plant.saturated.values())
         if sat > self._saturated_reported:
-            self.flag(WARN, f"{SATURATED}: {sat - self._saturated_reported} joint-steps in this report "
+            self.flag(WARN, f"efforts clamped at the motors' torque limits: {sat - self._saturated_reported} joint-steps in this report "
                             f"window ({sat} in all)")
         self._saturated_reported = sat
         super()._publish_diagnostics()

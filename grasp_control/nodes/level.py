@@ -372,22 +372,23 @@ class LevelNode(GraspNode):
     # ------------------------------------------------------------------ tick
     def _run(self, t: float) -> None:
         w0 = time.perf_counter()
+        # real time: how old the parent's expected state is at this tick (sim s), and whether it
+        # is older than the extrapolation horizon
+        age = t - self.parent_msg.t if not self.lockstep and self.parent_msg is not None else None
+        stale = age is not None and age > self._horizon() and not self.holding
         if self.holding:
             self._hold_refresh(t)
-        elif (not self.lockstep and self.parent_msg is not None and self.parent_msg.x is not None
-              and t - self.parent_msg.t > self._horizon()):
-            self.root.desired = self._frozen(t)   # stale: hold the extrapolation at its horizon
+        elif stale and self.parent_msg.x is not None:
+            self.root.desired = self._frozen(t)   # hold the extrapolation at its horizon
         try:
             self.root.tick(t)
         except ValueError as exc:
             self.log_throttled("error", "tick", f"tick at t={t:.4f} failed: {exc}", 1.0)
             self.set_status(ERROR, f"tick failed: {exc}")
         self.ticks += 1
-        if not self.lockstep and self.parent_msg is not None:
-            age = t - self.parent_msg.t
+        if age is not None:
             self.parent_age.add(age)
-            if age > self._horizon() and not self.holding:
-                self.stale_ticks += 1
+            self.stale_ticks += stale
         w1 = time.perf_counter()
         if self.lockstep:   # periodicity in sim time (wall-clock lateness means nothing in lockstep)
             self.stats.tick(t, t + (w1 - w0))
